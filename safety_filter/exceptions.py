@@ -1,0 +1,58 @@
+"""The library's exception tree.
+
+Every error the library raises derives from :class:`SafetyFilterError`; each subclass also derives
+from the matching built-in so ``except ValueError`` keeps working for callers who do not know ours.
+"""
+
+from __future__ import annotations
+
+
+class SafetyFilterError(Exception):
+    """Base class of every error raised by ``safety_filter`` and ``platforms``."""
+
+
+class InvalidInputError(SafetyFilterError, ValueError):
+    """A value given to the API is out of its domain (NaN, inf, negative radius, ...).
+
+    ``field`` names the offending field, e.g. ``"Person.velocity"``.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+class ConfigError(SafetyFilterError, ValueError):
+    """A setting is unknown, malformed or inconsistent."""
+
+
+class MissingDependencyError(SafetyFilterError, ImportError):
+    """An optional dependency is needed; the message names the extra to install."""
+
+    def __init__(self, package: str, extra: str, purpose: str = "") -> None:
+        what = f" for {purpose}" if purpose else ""
+        super().__init__(
+            f"{package} is required{what}: install it with pip install 'safety-filter[{extra}]'"
+        )
+        self.package = package
+        self.extra = extra
+
+
+class SolverError(SafetyFilterError, RuntimeError):
+    """A QP backend failed in a way that is not a normal 'infeasible' answer."""
+
+
+class DomainWarning(UserWarning):
+    """An input lies outside a model's validity domain and was clamped."""
+
+
+class TrajectoryFormatError(SafetyFilterError, ValueError):
+    """A trajectory or data file is unreadable or has malformed rows (the message names the row)."""
+
+
+class ProtocolError(SafetyFilterError, ValueError):
+    """A robot wire-protocol frame or packet is malformed (bad head, length, CRC, id)."""
+
+
+class PlatformError(SafetyFilterError, RuntimeError):
+    """A robot platform could not be connected, configured or commanded."""

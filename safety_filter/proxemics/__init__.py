@@ -1,0 +1,34 @@
+"""The golden-ratio dynamic proxemic model (Spurny et al. 2025) and rubber-sheet personalization.
+
+Public names: :func:`safety_distance`, :func:`comfort_zones`, :data:`ZONE_NAMES`,
+:func:`classify_zone`, :func:`direction_factor`, :func:`directional_safety_distance`,
+:func:`speed_limit`, :class:`ProxemicParams`, :data:`GOLDEN_RATIO`.
+"""
+
+from .params import GOLDEN_RATIO, PAPER_ROBOT_SIZE, ProxemicParams
+from .speed_field import PeopleArrays, motion_heading, person_fields, speed_limit
+from .zones import (
+    ZONE_NAMES,
+    classify_zone,
+    comfort_zones,
+    direction_factor,
+    directional_safety_distance,
+    safety_distance,
+    zone_index,
+)
+
+__all__ = [
+    "GOLDEN_RATIO",
+    "PAPER_ROBOT_SIZE",
+    "ZONE_NAMES",
+    "PeopleArrays",
+    "ProxemicParams",
+    "classify_zone",
+    "comfort_zones",
+    "direction_factor",
+    "directional_safety_distance",
+    "motion_heading",
+    "person_fields",
+    "safety_distance",
+    "speed_limit",
+]
