@@ -1,0 +1,109 @@
+"""Jerk-limited stopping: exact profiles from ruckig and the closed-form bound the filter uses.
+
+A robot moving at speed c [m/s] with acceleration a0 [m/s^2] that starts braking after a reaction
+time t_r [s], with deceleration limit a_b [m/s^2] and jerk limit j_b [m/s^3]:
+
+- exact travel: ``stopping_distance`` (ruckig's time-optimal velocity profile to rest);
+- bound: ``stopping_distance_bound`` = c' T' + c'^2 / (2 a_b), with c' = c + max(a0, 0)^2/(2 j_b)
+  the speed reached while the acceleration ramps to 0, and T' = t_r + max(a0, 0)/j_b + a_b/(2 j_b).
+  It is exact for c >= a_b^2 / j_b from a0 = 0 and an upper bound otherwise;
+- its inverse ``max_approach_speed`` gives the largest c whose bound fits in a margin s [m].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+
+from .exceptions import InvalidInputError
+
+
+def _check_limits(decel: float, jerk: float, reaction_time: float) -> None:
+    if not (math.isfinite(decel) and decel > 0):
+        raise InvalidInputError("decel", f"must be finite and > 0, got {decel}")
+    if not (math.isfinite(jerk) and jerk > 0):
+        raise InvalidInputError("jerk", f"must be finite and > 0, got {jerk}")
+    if not (math.isfinite(reaction_time) and reaction_time >= 0):
+        raise InvalidInputError("reaction_time", f"must be finite and >= 0, got {reaction_time}")
+
+
+def stop_trajectory(speed: float, *, decel: float, jerk: float, accel: float = 0.0) -> Trajectory:
+    """ruckig's time-optimal jerk-limited profile from (speed, accel) to rest, one axis.
+
+    Args:
+        speed: initial speed along the axis [m/s]. accel: initial acceleration [m/s^2].
+        decel: acceleration limit [m/s^2]. jerk: jerk limit [m/s^3].
+    """
+    _check_limits(decel, jerk, 0.0)
+    inp = InputParameter(1)
+    inp.control_interface = ControlInterface.Velocity
+    inp.current_position = [0.0]
+    inp.current_velocity = [float(speed)]
+    inp.current_acceleration = [float(np.clip(accel, -decel, decel))]
+    inp.target_velocity = [0.0]
+    inp.target_acceleration = [0.0]
+    inp.max_acceleration = [decel]
+    inp.max_jerk = [jerk]
+    trajectory = Trajectory(1)
+    result = Ruckig(1).calculate(inp, trajectory)
+    if result not in (Result.Working, Result.Finished):
+        raise InvalidInputError("stop_trajectory", f"ruckig could not plan the stop: {result}")
+    return trajectory
+
+
+def stopping_distance(
+    speed: ArrayLike,
+    *,
+    decel: float,
+    jerk: float,
+    reaction_time: float = 0.0,
+    accel: float = 0.0,
+):
+    """Exact travel [m] until rest: ``speed * reaction_time`` plus ruckig's jerk-limited stop.
+
+    Vectorised over ``speed`` [m/s] (a Python loop over ruckig: for offline use, not per tick).
+    """
+    _check_limits(decel, jerk, reaction_time)
+    speeds = np.asarray(speed, dtype=float)
+    flat = [
+        v * reaction_time + stop_trajectory(v, decel=decel, jerk=jerk, accel=accel).at_time(1e9)[0][0]
+        for v in speeds.ravel()
+    ]
+    out = np.asarray(flat, dtype=float).reshape(speeds.shape)
+    return float(out) if out.ndim == 0 else out
+
+
+def _effective(speed, decel, jerk, reaction_time, accel):
+    ramp = max(accel, 0.0)
+    boosted = np.asarray(speed, dtype=float) + ramp**2 / (2 * jerk)
+    lead = reaction_time + ramp / jerk + decel / (2 * jerk)
+    return boosted, lead
+
+
+def stopping_distance_bound(
+    speed: ArrayLike, *, decel: float, jerk: float, reaction_time: float = 0.0, accel: float = 0.0
+):
+    """Closed-form upper bound [m] on the travel until rest (see the module docstring)."""
+    _check_limits(decel, jerk, reaction_time)
+    boosted, lead = _effective(np.maximum(speed, 0.0), decel, jerk, reaction_time, accel)
+    out = boosted * lead + boosted**2 / (2 * decel)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def max_approach_speed(
+    margin: ArrayLike, *, decel: float, jerk: float, reaction_time: float = 0.0, accel: float = 0.0
+):
+    """Largest speed [m/s] towards an obstacle whose stopping bound fits in ``margin`` [m].
+
+    ``c_max(s) = a_b (-T' + sqrt(T'^2 + 2 max(s, 0) / a_b)) - max(a0, 0)^2 / (2 j_b)``, floored
+    at 0: with no margin left the robot may only stand or move away. Vectorised, no checks
+    (hot path): the limits are validated once by the robot profile.
+    """
+    ramp = max(accel, 0.0)
+    lead = reaction_time + ramp / jerk + decel / (2 * jerk)
+    s = np.maximum(margin, 0.0)
+    boosted = decel * (np.sqrt(lead**2 + 2.0 * s / decel) - lead)
+    return np.maximum(boosted - ramp**2 / (2 * jerk), 0.0)
