@@ -68,7 +68,9 @@ class ProxemicParams:
     def paper(cls, robot: str = "scout_mini") -> ProxemicParams:
         """The experiment settings of the paper for ``robot`` ("go1" or "scout_mini")."""
         if robot not in PAPER_ROBOT_SIZE:
-            raise ConfigError(f"unknown robot {robot!r}; expected one of {sorted(PAPER_ROBOT_SIZE)}")
+            raise ConfigError(
+                f"unknown robot {robot!r}; expected one of {sorted(PAPER_ROBOT_SIZE)}"
+            )
         return cls(robot_size=PAPER_ROBOT_SIZE[robot])
 
     def with_(self, **changes: float) -> ProxemicParams:

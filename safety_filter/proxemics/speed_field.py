@@ -105,7 +105,9 @@ def person_fields(
     alpha = np.arctan2(u, w)
     half = math.pi / 2
     ramp = np.maximum(0.0, 1.0 - np.abs(alpha) / half)
-    f_h = np.where(defined, params.f_vel_x + (params.f_vel_y - params.f_vel_x) * ramp, params.f_vel_x)
+    f_h = np.where(
+        defined, params.f_vel_x + (params.f_vel_y - params.f_vel_x) * ramp, params.f_vel_x
+    )
     gain = speed * params.f_v
     sigma_across = params.sigma_0 + gain * params.f_vel_x
     sigma_along = params.sigma_0 + gain * params.f_vel_y * f_h
@@ -155,7 +157,9 @@ def speed_limit(
         value = np.full(pts.shape[:-1], params.amplitude)
         return (value, np.zeros(pts.shape)) if return_gradient else value
     value, gradient, d_safety = person_fields(pts, arrays, params)
-    distance = np.hypot(pts[..., None, 0] - arrays.position[:, 0], pts[..., None, 1] - arrays.position[:, 1])
+    distance = np.hypot(
+        pts[..., None, 0] - arrays.position[:, 0], pts[..., None, 1] - arrays.position[:, 1]
+    )
     inside = distance <= d_safety
     value = np.where(inside, 0.0, value)
     gradient = np.where(inside[..., None], 0.0, gradient)

@@ -86,13 +86,18 @@ def direction_factor(alpha: ArrayLike, *, f_lateral: float = 0.2, f_rear: float 
     a = np.abs(np.angle(np.exp(1j * _finite_array("alpha", alpha))))
     half = math.pi / 2
     linear = np.where(
-        a <= half, 1.0 + (f_lateral - 1.0) * a / half, f_lateral + (f_rear - f_lateral) * (a - half) / half
+        a <= half,
+        1.0 + (f_lateral - 1.0) * a / half,
+        f_lateral + (f_rear - f_lateral) * (a - half) / half,
     )
     return _scalar_or_array(np.maximum(linear, np.maximum(np.cos(a), 0.0)))
 
 
 def directional_safety_distance(
-    person_speed: ArrayLike, alpha: ArrayLike, params: ProxemicParams, r_bbox: ArrayLike | None = None
+    person_speed: ArrayLike,
+    alpha: ArrayLike,
+    params: ProxemicParams,
+    r_bbox: ArrayLike | None = None,
 ):
     """Safety distance towards bearing ``alpha`` [rad] of a person moving at ``person_speed`` [m/s].
 
