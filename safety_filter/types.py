@@ -87,7 +87,9 @@ class Person:
         set_(self, "velocity", _vector2("Person", "velocity", self.velocity))
         set_(self, "heading", _optional_finite("Person", "heading", self.heading))
         set_(self, "radius", _optional_finite("Person", "radius", self.radius, minimum=0.0))
-        set_(self, "height_cm", _optional_finite("Person", "height_cm", self.height_cm, minimum=0.0))
+        set_(
+            self, "height_cm", _optional_finite("Person", "height_cm", self.height_cm, minimum=0.0)
+        )
         set_(self, "age", _optional_finite("Person", "age", self.age, minimum=0.0))
         if self.gender is not None and self.gender not in GENDERS:
             raise InvalidInputError(

@@ -30,10 +30,11 @@ def run(args: argparse.Namespace) -> int:
     bounds = comfort_zones(d_safety, phi=args.phi)
     zones = [
         {"zone": name, "from_m": float(lo), "to_m": None if hi is None else float(hi)}
-        for name, lo, hi in zip(ZONE_NAMES, [0.0, *bounds], [*bounds, None])
+        for name, lo, hi in zip(ZONE_NAMES, [0.0, *bounds], [*bounds, None], strict=True)
     ]
     if args.json:
-        body = {"v_rel": args.v_rel, "robot_size": args.robot_size, "d_safety": d_safety}  # "to_m": null = unbounded
+        # "to_m": null marks the unbounded public zone.
+        body = {"v_rel": args.v_rel, "robot_size": args.robot_size, "d_safety": d_safety}
         print(json.dumps({**body, "boundaries": bounds.tolist(), "zones": zones}))
         return 0
     print(f"closing speed {args.v_rel:.2f} m/s, robot size {args.robot_size:.2f} m")

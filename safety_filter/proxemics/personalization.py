@@ -260,7 +260,9 @@ class RubberSheet:
                 f"this row takes exactly {self.features}"
                 + (f"; missing {missing}" if missing else f"; unexpected {extra}"),
             )
-        columns = [self._in_domain(name, features[name], strict) for name in self.features]
+        columns = []
+        for name in self.features:
+            columns.append(self._in_domain(name, features[name], strict))
         value = design_matrix(columns) @ np.asarray(self.coefficients)
         return float(value) if np.ndim(value) == 0 else value
 
