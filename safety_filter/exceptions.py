@@ -54,5 +54,9 @@ class ProtocolError(SafetyFilterError, ValueError):
     """A robot wire-protocol frame or packet is malformed (bad head, length, CRC, id)."""
 
 
+class ChecksumError(ProtocolError):
+    """A robot packet's checksum (CRC) does not match its contents."""
+
+
 class PlatformError(SafetyFilterError, RuntimeError):
     """A robot platform could not be connected, configured or commanded."""

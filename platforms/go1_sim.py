@@ -1,0 +1,228 @@
+"""A simulated Unitree Go1: a UDP server on loopback that speaks the high-level protocol.
+
+It accepts HighCmd packets (levelFlag 0xEE or 0x00), rejects and counts bad CRCs, integrates the
+commanded body velocity into a planar pose, and answers every accepted command with a HighState
+carrying the encrypted CRC, sent to the command's source address (as the robot does).
+
+Mode semantics: mode 2 (walk) with a walking gait moves at the commanded velocity, clamped to that
+gait's ranges; every other mode, or gait 0 (idle), stands still. Like the real SDK the robot has
+no command watchdog of its own: it keeps the last command until told otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import socket
+import threading
+import time
+from types import TracebackType
+
+from safety_filter.exceptions import ChecksumError, InvalidInputError, ProtocolError
+from safety_filter.types import Command
+
+from .go1_protocol import (
+    GAIT_LIMITS,
+    GAIT_NAMES,
+    MODE_WALK,
+    HighCmd,
+    HighState,
+    pack_high_state,
+    parse_high_cmd,
+)
+
+#: Receive timeout of the server loop; also the pose integration step while no packet arrives [s].
+_POLL = 0.005
+
+
+class SimulatedGo1:
+    """A Go1 on ``host:port`` (port 0 picks a free one; see :attr:`address`).
+
+    Args:
+        host: address to listen on (loopback by default).
+        port: UDP port, 0 for any free port.
+        drop_fraction: share of incoming packets lost on the wire, in [0, 1).
+        seed: seed of the packet-loss draw.
+        battery_percent: state of charge reported in HighState [%].
+
+    Use as a context manager, or call :meth:`start` and :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        *,
+        drop_fraction: float = 0.0,
+        seed: int = 0,
+        battery_percent: int = 90,
+    ) -> None:
+        if not (isinstance(drop_fraction, (int, float)) and 0.0 <= drop_fraction < 1.0):
+            raise InvalidInputError("drop_fraction", f"must be in [0, 1), got {drop_fraction!r}")
+        self._bind = (host, port)
+        self._drop_fraction = float(drop_fraction)
+        self._random = random.Random(seed)
+        self._battery = int(battery_percent)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._socket: socket.socket | None = None
+        self._pose = (0.0, 0.0, 0.0)
+        self._velocity = (0.0, 0.0, 0.0)
+        self._last: HighCmd | None = None
+        self._silent = False
+        self.crc_errors = 0
+        self.malformed = 0
+        self.packets_received = 0
+        self.packets_dropped = 0
+        self.replies_sent = 0
+
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def start(self) -> SimulatedGo1:
+        """Bind the socket and start the server thread."""
+        if self._thread is not None:
+            raise RuntimeError("SimulatedGo1 already started")
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.bind(self._bind)
+            sock.settimeout(_POLL)
+        except OSError:
+            sock.close()
+            raise
+        self._socket = sock
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._serve, name="SimulatedGo1", daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        """Stop the server thread and close the socket (idempotent)."""
+        thread, self._thread = self._thread, None
+        if thread is not None:
+            self._stop.set()
+            thread.join(2.0)
+        if self._socket is not None:
+            self._socket.close()
+            self._socket = None
+
+    def __enter__(self) -> SimulatedGo1:
+        return self.start() if self._thread is None else self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # -- observation and fault injection ---------------------------------------------------------
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """(host, port) the robot listens on."""
+        if self._socket is None:
+            raise RuntimeError("SimulatedGo1 is not started")
+        return self._socket.getsockname()[:2]
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) in the world frame the robot started in [m, m, rad]."""
+        with self._lock:
+            return self._pose
+
+    @property
+    def velocity(self) -> tuple[float, float, float]:
+        """The body velocity (vx, vy, wz) it is moving at [m/s, m/s, rad/s]."""
+        with self._lock:
+            return self._velocity
+
+    @property
+    def last_command(self) -> HighCmd | None:
+        """The latest accepted HighCmd, None before any."""
+        with self._lock:
+            return self._last
+
+    @property
+    def silent(self) -> bool:
+        """True while the robot stops answering (it still receives and obeys commands)."""
+        return self._silent
+
+    @silent.setter
+    def silent(self, value: bool) -> None:
+        self._silent = bool(value)
+
+    # -- server --------------------------------------------------------------------------------
+
+    def _serve(self) -> None:
+        sock = self._socket
+        last = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                data, source = sock.recvfrom(4096)
+            except TimeoutError:
+                data = None
+            now = time.monotonic()
+            self._integrate(now - last)
+            last = now
+            if data is None:
+                continue
+            if self._drop_fraction and self._random.random() < self._drop_fraction:
+                self.packets_dropped += 1
+                continue
+            try:
+                command = parse_high_cmd(data)
+            except ChecksumError:
+                self.crc_errors += 1
+                continue
+            except ProtocolError:
+                self.malformed += 1
+                continue
+            self.packets_received += 1
+            self._obey(command)
+            if not self._silent:
+                sock.sendto(self._high_state(), source)
+                self.replies_sent += 1
+
+    def _obey(self, command: HighCmd) -> None:
+        limits = GAIT_LIMITS.get(command.gait_type)
+        if command.mode == MODE_WALK and limits is not None:
+            moving, _ = limits.clamp(Command(*command.velocity, command.yaw_speed))
+            vx, vy, wz = moving.as_tuple()
+        else:
+            vx = vy = wz = 0.0
+        with self._lock:
+            self._last = command
+            self._velocity = (vx, vy, wz)
+
+    def _integrate(self, dt: float) -> None:
+        with self._lock:
+            x, y, yaw = self._pose
+            vx, vy, wz = self._velocity
+            mid = yaw + 0.5 * wz * dt
+            c, s = math.cos(mid), math.sin(mid)
+            self._pose = (x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt, yaw + wz * dt)
+
+    def _high_state(self) -> bytes:
+        with self._lock:
+            x, y, yaw = self._pose
+            vx, vy, wz = self._velocity
+            command = self._last
+        return pack_high_state(
+            HighState(
+                quaternion=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)),
+                gyroscope=(0.0, 0.0, wz),
+                accelerometer=(0.0, 0.0, 9.81),
+                rpy=(0.0, 0.0, math.remainder(yaw, math.tau)),
+                battery_soc=self._battery,
+                mode=command.mode if command else 0,
+                gait_type=command.gait_type if command and command.gait_type in GAIT_NAMES else 0,
+                position=(x, y, 0.0),
+                velocity=(vx, vy, 0.0),
+                yaw_speed=wz,
+            )
+        )
+
+
+__all__ = ["SimulatedGo1"]
