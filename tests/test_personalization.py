@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import warnings
 
@@ -285,3 +286,90 @@ def test_toml_errors(tmp_path):
         RubberSheet.load(path)
     with pytest.raises(ConfigError):
         RubberSheet.load(tmp_path / "missing.toml")
+
+
+def _write_csv(path, rows, header="theta_deg,height_cm,age,gender,distance_cm"):
+    path.write_text(header + "\n" + "\n".join(",".join(str(v) for v in row) for row in rows) + "\n")
+
+
+def test_cli_fit_predict_table(tmp_path, capsys):
+    from safety_filter.cli import main
+
+    truth = RubberSheet.from_table(("theta", "height"), "whole")
+    rng = np.random.default_rng(7)
+    rows = []
+    for i in range(60):
+        theta, height = (
+            float(rng.choice([-45, 0, 45, 90, 135, 180, 225])),
+            float(rng.uniform(155, 187)),
+        )
+        gender = "female" if i % 2 else "male"
+        rows.append((theta, height, 30, gender, truth.predict(theta=theta, height=height)))
+    data = tmp_path / "stops.csv"
+    _write_csv(data, rows)
+    out = tmp_path / "row.toml"
+    argv = [
+        "personalize",
+        "fit",
+        str(data),
+        "--features",
+        "theta,height",
+        "--out",
+        str(out),
+        "--json",
+    ]
+    assert main(argv) == 0
+    body = json.loads(capsys.readouterr().out)
+    assert body["report"]["n_train"] == 42 and body["report"]["n_test"] == 18
+    assert body["report"]["test_rmse"] < 1e-6
+    np.testing.assert_allclose(body["row"]["coefficients"], truth.coefficients, rtol=1e-5)
+    assert RubberSheet.load(out).features == ("theta", "height")
+    # Only the female rows: 30 samples -> 21 train / 9 test.
+    assert (
+        main(["personalize", "fit", str(data), "--features", "theta,height", "--group", "female"])
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "train: n=21" in text and "test:  n=9" in text and "theta*height" in text
+    # Predict from the saved row and from Table I.
+    assert (
+        main(["personalize", "predict", "--row", str(out), "--theta", "90", "--height", "170"]) == 0
+    )
+    assert "64.8 cm" in capsys.readouterr().out
+    argv = ["personalize", "predict", "--features", "theta", "--theta", "90", "--json"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["distance_cm"] == pytest.approx(47.3689)
+    assert main(["personalize", "table"]) == 0
+    assert capsys.readouterr().out.count("\n") == 13
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("theta_deg,distance_cm\n90,50\n", "missing column"),
+        ("theta_deg,height_cm,distance_cm\n90,abc,50\n", ":2: height_cm is not a number"),
+        ("theta_deg,height_cm,distance_cm\n90,nan,50\n", "must be finite"),
+        ("theta_deg,height_cm,distance_cm\n", "no data rows"),
+    ],
+)
+def test_cli_fit_malformed_file_exits_2(tmp_path, capsys, content, message):
+    from safety_filter.cli import main
+
+    data = tmp_path / "bad.csv"
+    data.write_text(content)
+    assert main(["personalize", "fit", str(data), "--features", "theta,height"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+
+
+def test_cli_errors_exit_2(tmp_path, capsys):
+    from safety_filter.cli import main
+
+    assert main(["personalize", "fit", str(tmp_path / "none.csv"), "--features", "theta"]) == 2
+    assert main(["personalize", "fit", str(tmp_path / "none.csv"), "--features", "weight"]) == 2
+    assert main(["personalize", "predict", "--features", "theta,height", "--theta", "90"]) == 2
+    assert main(["personalize", "predict", "--theta", "90"]) == 2
+    data = tmp_path / "g.csv"
+    _write_csv(data, [(90, 170, 30, "robot", 50)])
+    assert main(["personalize", "fit", str(data), "--features", "theta", "--group", "male"]) == 2
+    assert "gender" in capsys.readouterr().err
