@@ -1,0 +1,343 @@
+"""The named scenarios (the paper's two experiments and common encounters) and ``run_scenario``.
+
+World frame: the robot starts at the origin facing +x (except ``crowd-replay``, which places it
+in the replayed scene). The nominal planner drives at ``min(1.0 m/s, profile max speed)`` (the
+paper's A = 1 m/s) and knows nothing about people: keeping the distances is the filter's job.
+
+- ``approach-standing``: paper scenario 1. A person stands 10 m ahead, facing the robot; the robot
+  is to deliver to them (engaged) and heads straight for them.
+- ``approach-walking``: paper scenario 2. Robot and engaged person approach each other; the person
+  walks 4 m towards the robot at 0.8 m/s and stops.
+- ``crossing``: a person crosses the robot's straight 12 m path at 1.0 m/s, timed to meet it.
+- ``passing``: a person walks towards the robot at 1.0 m/s, 1.2 m to the side of its path.
+- ``overtaking``: a person walks the robot's way at 0.5 m/s; the robot's waypoints overtake them
+  1.5 m to the side.
+- ``group``: four reactive (social-force) walkers cross the robot's path together.
+- ``crowd-replay``: the robot crosses a recorded scene along its long side: by default the ETH/UCY
+  ``crowds_zara01`` file from ``<repo>/../shared/data/pedestrians`` when present, else the
+  bundled synthetic crowd; replay starts at the busiest window of the run's length.
+
+A run ends at the scenario's duration, or earlier once it has settled: the robot at rest for
+:data:`SETTLE_TIME` with the engaged person at rest (approach scenarios) or at its goal.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import ConfigError
+from ..types import RobotState
+from .metrics import STOP_SPEED
+from .people import ConstantVelocity, PeopleModel, Replay, Standing, WaypointWalker
+from .perception import Perception, PerceptionSettings
+from .planners import ENGAGED, GoToGoal, Planner, WaypointFollower
+from .simulation import SimResult, SimState, Simulation
+from .social_force import SocialForceAgent, SocialForceCrowd
+from .trajectories import Tracks, read_tracks
+
+#: Robot profiles the scenarios are defined for.
+ROBOTS: tuple[str, ...] = ("scout_mini", "go1")
+#: How long the robot must be at rest before a run counts as settled [s].
+SETTLE_TIME: float = 1.0
+#: The shared ETH/UCY file crowd-replay uses by default, when the shared data is present.
+DEFAULT_REPLAY_FILE: str = "crowds_zara01.txt"
+#: The bundled synthetic crowd (CSV track format), used when the shared data is absent.
+BUNDLED_CROWD: str = "synthetic_crowd.csv"
+
+
+def shared_pedestrian_dir() -> Path:
+    """``<repo>/../shared/data/pedestrians`` for a source checkout (may not exist)."""
+    return Path(__file__).resolve().parents[3] / "shared" / "data" / "pedestrians"
+
+
+def default_crowd_file() -> Path:
+    """The shared ETH/UCY file when present, else the bundled synthetic crowd."""
+    shared = shared_pedestrian_dir() / DEFAULT_REPLAY_FILE
+    if shared.is_file():
+        return shared
+    return Path(str(resources.files("safety_filter.data") / BUNDLED_CROWD))
+
+
+@dataclass
+class ScenarioContext:
+    """What a scenario builder gets.
+
+    Attributes:
+        robot: profile name. kinematics: "unicycle" or "holonomic". cruise_speed: [m/s].
+        seed: run seed. people_file: trajectory file for replay scenarios (None: default).
+        duration: simulated duration [s].
+    """
+
+    robot: str
+    kinematics: str
+    cruise_speed: float
+    seed: int
+    duration: float
+    people_file: Path | None = None
+
+    @property
+    def holonomic(self) -> bool:
+        return self.kinematics == "holonomic"
+
+
+@dataclass
+class ScenarioSetup:
+    """A built scenario: initial robot state, people, planner, goal (x, y) [m] (None: no goal),
+    whether a person is engaged, and extra header fields for the log."""
+
+    robot: RobotState
+    people: Sequence[PeopleModel]
+    planner: Planner
+    goal: tuple[float, float] | None = None
+    engaged: bool = False
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named scenario: ``build(context) -> ScenarioSetup``; ``duration`` is its default [s]."""
+
+    name: str
+    description: str
+    duration: float
+    build: Callable[[ScenarioContext], ScenarioSetup]
+
+
+class Settled:
+    """``until`` test: robot at rest for ``hold`` [s] after moving, with the engaged person at
+    rest (``engaged=True``) or the robot within ``tolerance`` [m] of ``goal``."""
+
+    def __init__(
+        self, *, hold: float, engaged: bool, goal: tuple[float, float] | None, tolerance: float
+    ):
+        self.hold, self.engaged, self.goal, self.tolerance = hold, engaged, goal, tolerance
+        self.moved = False
+        self.rest_since: float | None = None
+
+    def __call__(self, state: SimState) -> bool:
+        speed = math.hypot(*state.robot.velocity)
+        if speed >= STOP_SPEED:
+            self.moved, self.rest_since = True, None
+            return False
+        if not self.moved:
+            return False
+        if self.engaged:
+            target = [p for p in state.people if p.engaged]
+            settled = bool(target) and target[0].speed < STOP_SPEED
+        elif self.goal is not None:
+            dx, dy = state.robot.position[0] - self.goal[0], state.robot.position[1] - self.goal[1]
+            settled = math.hypot(dx, dy) <= self.tolerance
+        else:
+            settled = False
+        if not settled:
+            self.rest_since = None
+            return False
+        if self.rest_since is None:
+            self.rest_since = state.t
+        return state.t - self.rest_since >= self.hold
+
+
+# -- the scenarios -----------------------------------------------------------------------------
+
+_START = RobotState((0.0, 0.0), 0.0)
+
+
+def _approach_standing(ctx: ScenarioContext) -> ScenarioSetup:
+    person = Standing(1, (10.0, 0.0), heading=math.pi, engaged=True)
+    planner = GoToGoal(ENGAGED, ctx.cruise_speed, ctx.holonomic, tolerance=0.0, slow_radius=0.0)
+    return ScenarioSetup(_START, [person], planner, engaged=True)
+
+
+def _approach_walking(ctx: ScenarioContext) -> ScenarioSetup:
+    person = WaypointWalker(1, ((10.0, 0.0), (6.0, 0.0)), 0.8, final_heading=math.pi, engaged=True)
+    planner = GoToGoal(ENGAGED, ctx.cruise_speed, ctx.holonomic, tolerance=0.0, slow_radius=0.0)
+    return ScenarioSetup(_START, [person], planner, engaged=True)
+
+
+def _go_to(ctx: ScenarioContext, goal: tuple[float, float]) -> GoToGoal:
+    return GoToGoal(goal, ctx.cruise_speed, ctx.holonomic, tolerance=0.05, slow_radius=1.0)
+
+
+def _crossing(ctx: ScenarioContext) -> ScenarioSetup:
+    goal = (12.0, 0.0)
+    person = ConstantVelocity(1, (6.0, -6.0), (0.0, 1.0))
+    return ScenarioSetup(_START, [person], _go_to(ctx, goal), goal)
+
+
+def _passing(ctx: ScenarioContext) -> ScenarioSetup:
+    goal = (12.0, 0.0)
+    person = ConstantVelocity(1, (14.0, 1.2), (-1.0, 0.0))
+    return ScenarioSetup(_START, [person], _go_to(ctx, goal), goal)
+
+
+def _overtaking(ctx: ScenarioContext) -> ScenarioSetup:
+    goal = (16.0, 0.0)
+    person = WaypointWalker(1, ((3.0, 0.0), (25.0, 0.0)), 0.5)
+    planner = WaypointFollower(
+        [(1.5, 0.0), (4.0, 1.5), (12.0, 1.5), goal],
+        ctx.cruise_speed,
+        ctx.holonomic,
+        tolerance=0.05,
+    )
+    return ScenarioSetup(_START, [person], planner, goal)
+
+
+def _group(ctx: ScenarioContext) -> ScenarioSetup:
+    goal = (14.0, 0.0)
+    offsets = ((-0.5, -0.4), (0.5, -0.4), (-0.5, 0.4), (0.5, 0.4))
+    agents = [
+        SocialForceAgent(i + 1, (7.0 + dx, -5.0 + dy), (7.0 + dx, 7.0 + dy), desired_speed=1.0)
+        for i, (dx, dy) in enumerate(offsets)
+    ]
+    return ScenarioSetup(_START, [SocialForceCrowd(agents)], _go_to(ctx, goal), goal)
+
+
+def replay_window(tracks: Tracks, duration: float, *, step: float = 1.0) -> float:
+    """Start time [s] of the ``duration`` [s] window with the most people on average."""
+    starts = np.arange(tracks.start, max(tracks.start, tracks.end - duration) + 1e-9, step)
+    best, best_count = float(starts[0]), -1.0
+    for start in starts:
+        count = np.mean([tracks.count(t) for t in np.arange(start, start + duration, 2.0)])
+        if count > best_count:
+            best, best_count = float(start), float(count)
+    return best
+
+
+def _crowd_replay(ctx: ScenarioContext) -> ScenarioSetup:
+    path = ctx.people_file or default_crowd_file()
+    tracks = read_tracks(path)
+    positions = np.concatenate([track.position for track in tracks.tracks])
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    centre = (lo + hi) / 2
+    axis = int(np.argmax(hi - lo))  # cross along the scene's long side, through its centre
+    start, goal = centre.copy(), centre.copy()
+    start[axis], goal[axis] = lo[axis] + 0.5, hi[axis] - 0.5
+    yaw = 0.0 if axis == 0 else math.pi / 2
+    robot = RobotState((float(start[0]), float(start[1])), yaw)
+    goal_xy = (float(goal[0]), float(goal[1]))
+    window = replay_window(tracks, ctx.duration)
+    return ScenarioSetup(
+        robot,
+        [Replay(tracks, start=window)],
+        _go_to(ctx, goal_xy),
+        goal_xy,
+        extras={"people_file": str(path), "replay_start": window},
+    )
+
+
+SCENARIOS: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario(
+            "approach-standing",
+            "robot delivers to a standing person 10 m ahead",
+            25.0,
+            _approach_standing,
+        ),
+        Scenario(
+            "approach-walking", "robot and person approach each other", 20.0, _approach_walking
+        ),
+        Scenario("crossing", "a person crosses the robot's path", 20.0, _crossing),
+        Scenario("passing", "a person walks past the robot the other way", 20.0, _passing),
+        Scenario("overtaking", "the robot overtakes a slower person", 25.0, _overtaking),
+        Scenario("group", "a group of four walkers crosses the robot's path", 22.0, _group),
+        Scenario("crowd-replay", "the robot crosses a replayed crowd", 25.0, _crowd_replay),
+    )
+}
+
+
+def make_filter(robot: str = "scout_mini", config: Any = None) -> Any:
+    """A SafetyFilter for ``robot`` (paper settings), or built from ``config`` (a FilterConfig)."""
+    from .. import FilterConfig, SafetyFilter
+
+    if robot not in ROBOTS:
+        raise ConfigError(f"unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}")
+    return SafetyFilter(config if config is not None else FilterConfig(robot=robot))
+
+
+def run_scenario(
+    name: str,
+    *,
+    robot: str = "scout_mini",
+    seed: int = 0,
+    duration: float | None = None,
+    config: Any = None,
+    people_file: str | Path | None = None,
+    perception: PerceptionSettings | None = None,
+    log_path: str | Path | None = None,
+    settle: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+) -> SimResult:
+    """Run scenario ``name`` (a key of :data:`SCENARIOS`) and return its log and metrics.
+
+    Args:
+        robot: "scout_mini" or "go1" (paper settings); ignored for the profile when ``config``
+            (a FilterConfig) is given, but still recorded.
+        seed: seed of the perception noise and dropout.
+        duration: simulated time [s] (default: the scenario's).
+        people_file: trajectory file for crowd-replay (ETH/UCY ``.txt`` or CSV ``.csv``).
+        perception: latency/noise/dropout (default: latency = the profile's t1, no noise).
+        log_path: JSON Lines log written tick by tick (None: memory only).
+        settle: end early once the run has settled (see the module docstring).
+        progress: ``progress(t, duration)`` callback, about once per simulated second.
+    Raises:
+        ConfigError: unknown scenario or robot. TrajectoryFormatError: bad people file.
+    """
+    if name not in SCENARIOS:
+        raise ConfigError(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
+    safety_filter = make_filter(robot, config)
+    profile = safety_filter.profile
+    run_time = float(duration) if duration is not None else SCENARIOS[name].duration
+    ctx = ScenarioContext(
+        robot=robot,
+        kinematics=profile.kinematics,
+        cruise_speed=min(1.0, float(profile.max_speed)),
+        seed=seed,
+        duration=run_time,
+        people_file=None if people_file is None else Path(people_file),
+    )
+    setup = SCENARIOS[name].build(ctx)
+    settings = perception or PerceptionSettings(latency=float(profile.t1))
+    tolerance = 0.3
+    until = (
+        Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
+        if settle
+        else None
+    )
+    simulation = Simulation(
+        safety_filter,
+        robot=setup.robot,
+        people=setup.people,
+        planner=setup.planner,
+        duration=run_time,
+        perception=Perception(settings, seed=seed),
+        until=until,
+        log_path=log_path,
+        metadata={"scenario": name, "robot": robot, "seed": seed, **setup.extras},
+        goal=setup.goal,
+        goal_tolerance=tolerance,
+    )
+    return simulation.run(progress)
+
+
+__all__ = [
+    "ROBOTS",
+    "SCENARIOS",
+    "SETTLE_TIME",
+    "Scenario",
+    "ScenarioContext",
+    "ScenarioSetup",
+    "Settled",
+    "default_crowd_file",
+    "make_filter",
+    "replay_window",
+    "run_scenario",
+    "shared_pedestrian_dir",
+]
