@@ -81,6 +81,10 @@ def test_comfort_zones_bad_input():
             comfort_zones(bad)
     with pytest.raises(InvalidInputError):
         comfort_zones(0.45, count=0)
+    for phi in (1.0, 0.5, math.nan):
+        with pytest.raises(InvalidInputError) as info:
+            comfort_zones(0.45, phi=phi)
+        assert info.value.field == "phi"
 
 
 def test_classify_zone():

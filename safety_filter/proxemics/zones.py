@@ -71,6 +71,8 @@ def comfort_zones(d_safety: float, *, count: int = 5, phi: float = GOLDEN_RATIO)
         raise InvalidInputError("d_safety", f"must be finite and >= 0, got {d_safety}")
     if count < 1:
         raise InvalidInputError("count", f"must be >= 1, got {count}")
+    if not (math.isfinite(phi) and phi > 1.0):
+        raise InvalidInputError("phi", f"must be finite and > 1, got {phi}")
     return d_safety * phi ** np.arange(count, dtype=float)
 
 
