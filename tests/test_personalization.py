@@ -286,6 +286,17 @@ def test_toml_errors(tmp_path):
         RubberSheet.load(path)
     with pytest.raises(ConfigError):
         RubberSheet.load(tmp_path / "missing.toml")
+    for text in (
+        'features = ["theta"]\ncoefficients = ["a", 2.0, 3.0]\n',
+        'features = "theta"\ncoefficients = [1.0, 2.0, 3.0]\n',
+        'features = ["theta"]\ncoefficients = [1.0, 2.0, 3.0]\nrmse_cm = "low"\n',
+        'features = ["theta"]\ncoefficients = [1.0, 2.0, 3.0]\n[domain]\ntheta = [1.0]\n',
+        'features = ["theta"]\ncoefficients = [1.0, 2.0, 3.0]\n[domain]\nage = [19, 53]\n',
+        'features = ["theta"]\ncoefficients = [1.0, 2.0, nan]\n',
+    ):
+        path.write_text(text)
+        with pytest.raises(ConfigError):
+            RubberSheet.load(path)
 
 
 def _write_csv(path, rows, header="theta_deg,height_cm,age,gender,distance_cm"):

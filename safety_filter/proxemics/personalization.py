@@ -144,7 +144,17 @@ def design_matrix(columns: Sequence[ArrayLike]) -> NDArray[np.float64]:
     return np.stack(terms, axis=-1)
 
 
+def _config_number(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise ConfigError(f"rubber-sheet {name}: expected a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"rubber-sheet {name}: must be finite, got {value}")
+    return float(value)
+
+
 def _check_features(features: Iterable[str]) -> tuple[str, ...]:
+    if isinstance(features, str):
+        raise ConfigError(f"features must be a sequence of names, got the string {features!r}")
     names = tuple(features)
     if not names:
         raise ConfigError("a rubber sheet needs at least one feature")
@@ -208,23 +218,26 @@ class RubberSheet:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "features", _check_features(self.features))
-        coefficients = tuple(float(c) for c in self.coefficients)
+        coefficients = tuple(_config_number("coefficients", c) for c in self.coefficients)
+        for name in ("rmse", "r2"):
+            value = getattr(self, name)
+            set_(self, name, None if value is None else _config_number(name, value))
         expected = len(term_names(self.features))
         if len(coefficients) != expected:
             raise ConfigError(
                 f"rubber sheet over {self.features} needs {expected} coefficients "
                 f"({', '.join(term_names(self.features))}), got {len(coefficients)}"
             )
-        if not all(math.isfinite(c) for c in coefficients):
-            raise ConfigError("rubber-sheet coefficients must be finite")
         set_(self, "coefficients", coefficients)
         domain = {name: PAPER_DOMAIN[name] for name in self.features}
         for name, bounds in dict(self.domain).items():
             if name not in self.features:
                 raise ConfigError(f"domain given for {name!r}, not a feature of {self.features}")
-            lo, hi = (float(b) for b in bounds)
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                raise ConfigError(f"domain of {name!r} must be finite with lo <= hi, got {bounds}")
+            if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+                raise ConfigError(f"domain of {name!r} must be [lo, hi], got {bounds!r}")
+            lo, hi = (_config_number(f"domain of {name!r}", b) for b in bounds)
+            if lo > hi:
+                raise ConfigError(f"domain of {name!r} must have lo <= hi, got {bounds}")
             domain[name] = (lo, hi)
         set_(self, "domain", domain)
 
@@ -415,19 +428,20 @@ class RubberSheet:
         for key in ("features", "coefficients"):
             if key not in body:
                 raise ConfigError(f"rubber-sheet row is missing {key!r}")
-        try:
-            return cls(
-                tuple(body["features"]),  # type: ignore[arg-type]
-                str(body.get("group", "custom")),
-                tuple(body["coefficients"]),  # type: ignore[arg-type]
-                body.get("rmse_cm"),  # type: ignore[arg-type]
-                body.get("r2"),  # type: ignore[arg-type]
-                dict(body.get("domain", {})),  # type: ignore[arg-type]
-            )
-        except (TypeError, ValueError) as err:
-            if isinstance(err, ConfigError):
-                raise
-            raise ConfigError(f"malformed rubber-sheet row: {err}") from err
+        features, coefficients = body["features"], body["coefficients"]
+        domain, group = body.get("domain", {}), body.get("group", "custom")
+        if not isinstance(features, list) or not isinstance(coefficients, list):
+            raise ConfigError("rubber-sheet features and coefficients must be lists")
+        if not isinstance(domain, Mapping) or not isinstance(group, str):
+            raise ConfigError("rubber-sheet domain must be a table and group a string")
+        return cls(
+            tuple(features),
+            group,
+            tuple(coefficients),
+            body.get("rmse_cm"),  # type: ignore[arg-type]
+            body.get("r2"),  # type: ignore[arg-type]
+            dict(domain),
+        )
 
     def save(self, path: str | Path) -> None:
         """Write the row as a small TOML file (loaded by :meth:`load`)."""
