@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from safety_filter.exceptions import InvalidInputError
 from safety_filter.proxemics import PeopleArrays, ProxemicParams, person_fields, speed_limit
@@ -153,3 +155,21 @@ def test_bad_points():
     assert info.value.field == "points"
     with pytest.raises(InvalidInputError):
         speed_limit([[0.0, 0.0, 0.0]], [Person(1, (0.0, 0.0))])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    person=st.tuples(
+        st.floats(-3, 3), st.floats(-3, 3), st.floats(-1.5, 1.5), st.floats(-1.5, 1.5)
+    ),
+    point=st.tuples(st.floats(-8, 8), st.floats(-8, 8)),
+)
+def test_value_is_between_zero_and_the_amplitude(person, point):
+    x, y, vx, vy = person
+    value = speed_limit(point, [Person(1, (x, y), velocity=(vx, vy))])
+    assert 0.0 <= value <= PARAMS.amplitude
+    # Farther along the same ray from a still person never lowers the limit.
+    still = Person(2, (x, y))
+    near = speed_limit(point, [still])
+    far = speed_limit((x + 1.5 * (point[0] - x), y + 1.5 * (point[1] - y)), [still])
+    assert far >= near - 1e-12
