@@ -350,6 +350,11 @@ def test_cli_fit_predict_table(tmp_path, capsys):
     argv = ["personalize", "predict", "--features", "theta", "--theta", "90", "--json"]
     assert main(argv) == 0
     assert json.loads(capsys.readouterr().out)["distance_cm"] == pytest.approx(47.3689)
+    argv = ["personalize", "predict", "--features", "theta", "--theta", "300"]
+    assert main(argv) == 0
+    assert "warning: theta outside the validity domain" in capsys.readouterr().err
+    assert main([*argv, "--strict"]) == 2
+    assert "theta: outside the validity domain" in capsys.readouterr().err
     assert main(["personalize", "table"]) == 0
     assert capsys.readouterr().out.count("\n") == 13
 

@@ -21,9 +21,11 @@ import argparse
 import csv
 import json
 import math
+import sys
+import warnings
 from pathlib import Path
 
-from ..exceptions import ConfigError, TrajectoryFormatError
+from ..exceptions import ConfigError, DomainWarning, TrajectoryFormatError
 from ..proxemics.personalization import RubberSheet, table_rows
 from ..types import GENDERS
 
@@ -170,7 +172,11 @@ def run_predict(args: argparse.Namespace) -> int:
     if missing:
         raise ConfigError(f"the row {sheet.features} needs --{' --'.join(missing)}")
     values = {name: given[name] for name in sheet.features}
-    distance = sheet.predict(strict=args.strict, **values)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DomainWarning)
+        distance = sheet.predict(strict=args.strict, **values)
+    for warning in caught:
+        print(f"safety-filter personalize: warning: {warning.message}", file=sys.stderr)
     if args.json:
         print(json.dumps({"features": values, "group": sheet.group, "distance_cm": distance}))
     else:
