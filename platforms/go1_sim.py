@@ -42,7 +42,8 @@ class SimulatedGo1:
         host: address to listen on (loopback by default).
         port: UDP port, 0 for any free port.
         drop_fraction: share of incoming packets lost on the wire, in [0, 1).
-        seed: seed of the packet-loss draw.
+        corrupt_fraction: share of replies sent with a wrong CRC, in [0, 1).
+        seed: seed of the packet-loss and corruption draws.
         battery_percent: state of charge reported in HighState [%].
 
     Use as a context manager, or call :meth:`start` and :meth:`close`.
@@ -54,13 +55,19 @@ class SimulatedGo1:
         port: int = 0,
         *,
         drop_fraction: float = 0.0,
+        corrupt_fraction: float = 0.0,
         seed: int = 0,
         battery_percent: int = 90,
     ) -> None:
-        if not (isinstance(drop_fraction, (int, float)) and 0.0 <= drop_fraction < 1.0):
-            raise InvalidInputError("drop_fraction", f"must be in [0, 1), got {drop_fraction!r}")
+        for name, value in (
+            ("drop_fraction", drop_fraction),
+            ("corrupt_fraction", corrupt_fraction),
+        ):
+            if not (isinstance(value, (int, float)) and 0.0 <= value < 1.0):
+                raise InvalidInputError(name, f"must be in [0, 1), got {value!r}")
         self._bind = (host, port)
         self._drop_fraction = float(drop_fraction)
+        self._corrupt_fraction = float(corrupt_fraction)
         self._random = random.Random(seed)
         self._battery = int(battery_percent)
         self._lock = threading.Lock()
@@ -76,6 +83,7 @@ class SimulatedGo1:
         self.packets_received = 0
         self.packets_dropped = 0
         self.replies_sent = 0
+        self.replies_corrupted = 0
 
     # -- lifecycle -----------------------------------------------------------------------------
 
@@ -179,10 +187,18 @@ class SimulatedGo1:
             except ProtocolError:
                 self.malformed += 1
                 continue
+            try:
+                self._obey(command)
+            except InvalidInputError:  # a non-finite speed: a real robot would not move on it
+                self.malformed += 1
+                continue
             self.packets_received += 1
-            self._obey(command)
             if not self._silent:
-                sock.sendto(self._high_state(), source)
+                reply = self._high_state()
+                if self._corrupt_fraction and self._random.random() < self._corrupt_fraction:
+                    reply = reply[:-4] + bytes(b ^ 0xFF for b in reply[-4:])
+                    self.replies_corrupted += 1
+                sock.sendto(reply, source)
                 self.replies_sent += 1
 
     def _obey(self, command: HighCmd) -> None:

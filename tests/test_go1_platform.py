@@ -1,0 +1,212 @@
+"""The Go1 UDP client closing the loop through the simulated Go1 on 127.0.0.1, and its faults."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import socket
+import threading
+import time
+
+import pytest
+
+from platforms.base import VelocityLimits
+from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
+from safety_filter.exceptions import MissingDependencyError, PlatformError
+from safety_filter.types import Command
+
+
+@pytest.fixture(autouse=True)
+def no_thread_left():
+    before = set(threading.enumerate())
+    yield
+    deadline = time.monotonic() + 2.0
+    while set(threading.enumerate()) - before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not set(threading.enumerate()) - before
+
+
+def client(sim: SimulatedGo1, **kwargs) -> Go1:
+    host, port = sim.address
+    return Go1(host, port, 0, local_host="127.0.0.1", **kwargs)
+
+
+def drive(platform, command: Command, seconds: float, period: float = 0.02) -> None:
+    """Call send() like a filter at 50 Hz."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        platform.send(command)
+        time.sleep(period)
+
+
+def wait_for(predicate, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+def assert_stopped(sim: SimulatedGo1) -> None:
+    command = sim.last_command
+    assert command is not None and command.mode == 1
+    assert command.velocity == (0.0, 0.0) and command.yaw_speed == 0.0
+    assert sim.velocity == (0.0, 0.0, 0.0)
+
+
+def test_closed_loop_moves_the_pose_and_reports_velocity():
+    with SimulatedGo1() as sim:
+        with client(sim) as dog:
+            drive(dog, Command(0.5, 0.0, 0.5), 0.5)
+            state = dog.state()
+            command = sim.last_command
+            assert (command.mode, command.gait_type, command.level_flag) == (2, 1, 0xEE)
+            assert command.velocity == (0.5, 0.0) and command.yaw_speed == 0.5
+            assert state.velocity == pytest.approx((0.5, 0.0, 0.5))
+            assert state.mode == "walk" and state.battery_percent == 90.0
+            assert state.faults == () and state.feedback_age < 0.1
+            x, y, yaw = sim.pose
+            assert 0.5 * 0.4 < yaw < 0.5 * 0.7  # 0.5 rad/s for about 0.5 s
+            assert x == pytest.approx(math.sin(yaw), rel=0.05)  # arc of radius 1 m
+            assert y == pytest.approx(1.0 - math.cos(yaw), rel=0.1)
+            assert state.odometry == pytest.approx(sim.pose, abs=0.02)
+            # about 500 packets per second
+            assert 150 < sim.packets_received < 400
+        assert_stopped(sim)
+        assert sim.crc_errors == 0 and sim.malformed == 0
+
+
+def test_zero_command_stands_and_level_flag_zero_is_accepted():
+    with SimulatedGo1() as sim, client(sim, level_flag=0x00) as dog:
+        drive(dog, Command(0.3), 0.1)
+        assert sim.last_command.level_flag == 0x00 and sim.velocity[0] == pytest.approx(0.3)
+        dog.stop()
+        assert wait_for(lambda: sim.last_command.mode == 1)
+        assert sim.velocity == (0.0, 0.0, 0.0)
+
+
+def test_speeds_are_clamped_to_gait_and_user_limits():
+    with SimulatedGo1() as sim:
+        with client(sim) as dog:
+            drive(dog, Command(3.0, -2.0, 5.0), 0.1)
+            state = dog.state()
+            assert state.clamped and "vx 3.000 -> 1.500" in state.clamp_report
+            assert sim.velocity == pytest.approx((1.5, -1.0, 4.0))
+        user = VelocityLimits(vx=(-0.2, 0.4), vy=(-0.1, 0.1), wz=(-1.0, 1.0))
+        with client(sim, limits=user, gait_type=3) as dog:  # stair gait: vx <= 0.25
+            drive(dog, Command(1.0, 0.5, -2.0), 0.1)
+            assert sim.velocity == pytest.approx((0.25, 0.1, -0.7))
+            assert sim.last_command.gait_type == 3
+
+
+def test_packet_loss_is_survived():
+    with SimulatedGo1(drop_fraction=0.3, seed=7) as sim:
+        with client(sim) as dog:
+            drive(dog, Command(0.4), 0.4)
+            state = dog.state()
+            assert state.faults == ()
+            assert sim.velocity == pytest.approx((0.4, 0.0, 0.0))
+            assert sim.pose[0] > 0.1
+        assert_stopped(sim)  # 5 stop packets at 30 % loss: some got through
+        share = sim.packets_dropped / (sim.packets_dropped + sim.packets_received)
+        assert 0.2 < share < 0.4
+
+
+def test_robot_that_stops_answering_is_a_fault_and_stops_motion():
+    with SimulatedGo1() as sim:
+        with client(sim, feedback_timeout=0.1) as dog:
+            drive(dog, Command(0.5), 0.1)
+            assert sim.velocity[0] == pytest.approx(0.5)
+            sim.silent = True
+            end = time.monotonic() + 0.4
+            while time.monotonic() < end and "feedback_timeout" not in dog.state().fault_codes:
+                dog.send(Command(0.5))
+                time.sleep(0.01)
+            assert "feedback_timeout" in dog.state().fault_codes
+            drive(dog, Command(0.5), 0.05)
+            assert dog.state().commanded == Command.zero()
+            assert_stopped(sim)  # the robot still hears us: it was told to stand
+            sim.silent = False
+            assert wait_for(lambda: dog.state().faults == ())
+            drive(dog, Command(0.5), 0.05)
+            assert sim.velocity[0] == pytest.approx(0.5)
+        assert_stopped(sim)
+
+
+def test_bad_crcs_are_counted_on_both_sides():
+    with SimulatedGo1(corrupt_fraction=0.5, seed=3) as sim:
+        raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            good = pack_high_cmd(mode=2, gait_type=1, vx=1.0)
+            bad = good[:-1] + bytes([good[-1] ^ 0x01])
+            for packet in (bad, bad, bad, good[:-2], b"\x00" * 129):
+                raw.sendto(packet, sim.address)
+        finally:
+            raw.close()
+        assert wait_for(lambda: sim.crc_errors == 3 and sim.malformed == 2)
+        assert sim.packets_received == 0 and sim.velocity == (0.0, 0.0, 0.0)
+        with client(sim) as dog:  # half the replies carry a wrong CRC: rejected, counted
+            drive(dog, Command(0.2), 0.2)
+            state = dog.state()
+            assert state.bad_packets > 10 and state.faults == ()
+            assert state.velocity[0] == pytest.approx(0.2)
+        assert_stopped(sim)
+
+
+def test_stalled_caller_watchdog_stops_robot_within_timeout():
+    with SimulatedGo1() as sim, client(sim, command_timeout=0.2) as dog:
+        drive(dog, Command(0.6, 0.0, 0.3), 0.1)
+        dog.send(Command(0.6, 0.0, 0.3))
+        last_send = time.monotonic()
+        # the caller stalls: no more send()
+        assert wait_for(lambda: sim.velocity == (0.0, 0.0, 0.0), timeout=1.0)
+        stopped_after = time.monotonic() - last_send
+        assert stopped_after < 0.2 + 0.1
+        assert dog.state().watchdog_tripped
+        assert_stopped(sim)
+
+
+def test_sender_failure_stops_and_is_reraised():
+    with SimulatedGo1() as sim:
+        dog = client(sim)
+        dog.connect()
+        drive(dog, Command(0.5), 0.05)
+        dog._link._socket.close()  # the network goes away under the sender thread
+        assert wait_for(lambda: "sender_failed" in dog.state().fault_codes)
+        with pytest.raises(PlatformError, match="sender thread failed"):
+            dog.send(Command(0.5))
+        dog.close()
+        assert not dog.connected
+
+
+def test_connect_fails_clearly_when_nobody_answers():
+    mute = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    mute.bind(("127.0.0.1", 0))
+    try:
+        dog = Go1(*mute.getsockname(), 0, local_host="127.0.0.1", connect_timeout=0.2)
+        with pytest.raises(PlatformError, match="no HighState"):
+            dog.connect()
+        assert not dog.connected
+        with pytest.raises(PlatformError, match="not connected"):
+            dog.send(Command(0.1))
+    finally:
+        mute.close()
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("unitree_legged_sdk") is not None, reason="the SDK is installed"
+)
+def test_sdk_backend_names_its_extra_when_absent():
+    with pytest.raises(MissingDependencyError, match=r"safety-filter\[go1-sdk\]"):
+        Go1("127.0.0.1", 9, 0, backend="sdk").connect()
+
+
+def test_sdk_backend_closes_the_loop():
+    pytest.importorskip("unitree_legged_sdk.robot_interface")
+    with SimulatedGo1() as sim:
+        with Go1(*sim.address, 18188, backend="sdk") as dog:
+            drive(dog, Command(0.5, 0.1, 0.5), 0.3)
+            assert dog.state().velocity == pytest.approx((0.5, 0.1, 0.5), abs=1e-6)
+            assert sim.crc_errors == 0 and sim.pose[0] > 0.05
+        assert_stopped(sim)

@@ -1,0 +1,196 @@
+"""The shared sender thread of platforms.base, on an in-memory robot."""
+
+from __future__ import annotations
+
+import itertools
+import threading
+import time
+
+import pytest
+
+from platforms.base import Fault, Feedback, Platform, VelocityLimits
+from safety_filter.exceptions import InvalidInputError, PlatformError
+from safety_filter.types import Command
+
+LIMITS = VelocityLimits(vx=(-1.0, 2.0), vy=(-0.5, 0.5), wz=(-1.0, 1.0))
+
+
+@pytest.fixture(autouse=True)
+def no_thread_left():
+    before = set(threading.enumerate())
+    yield
+    deadline = time.monotonic() + 2.0
+    while set(threading.enumerate()) - before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not set(threading.enumerate()) - before
+
+
+class FakeRobot(Platform):
+    """Records every frame; can fail on demand and report faults."""
+
+    def __init__(self, **kwargs) -> None:
+        kwargs.setdefault("rate_hz", 200.0)
+        kwargs.setdefault("feedback_timeout", 1.0)
+        kwargs.setdefault("limits", LIMITS)
+        super().__init__(**kwargs)
+        self.frames: list[tuple[float, Command]] = []
+        self.fail_after: int | None = None
+        self.fail_stops = False
+        self.robot_faults: tuple[Fault, ...] = ()
+        self.transport_open = False
+
+    def _open(self) -> None:
+        self.transport_open = True
+
+    def _transmit(self, command: Command) -> None:
+        if self.fail_after is not None and len(self.frames) >= self.fail_after:
+            if self.fail_stops or command != Command.zero():
+                raise OSError("link down")
+        self.frames.append((time.monotonic(), command))
+
+    def _feedback(self) -> Feedback:
+        return Feedback(faults=self.robot_faults, received_at=time.monotonic())
+
+    def _close_transport(self) -> None:
+        self.transport_open = False
+
+
+def wait_for(predicate, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+def test_limits_clamp_and_report():
+    command, report = LIMITS.clamp(Command(3.0, -0.2, -2.0))
+    assert command == Command(2.0, -0.2, -1.0)
+    assert "vx 3.000 -> 2.000 m/s" in report and "wz -2.000 -> -1.000 rad/s" in report
+    assert "vy" not in report
+    assert LIMITS.clamp(Command(0.5, 0.1, 0.2)) == (Command(0.5, 0.1, 0.2), "")
+
+
+def test_limits_intersect_and_validate():
+    other = VelocityLimits(vx=(-0.5, 3.0), vy=(0.0, 0.0), wz=(-2.0, 0.5))
+    both = LIMITS.intersect(other)
+    assert both == VelocityLimits(vx=(-0.5, 2.0), vy=(0.0, 0.0), wz=(-1.0, 0.5))
+    with pytest.raises(InvalidInputError, match="vx"):
+        VelocityLimits(vx=(0.1, 1.0), vy=(0, 0), wz=(0, 0))
+    with pytest.raises(InvalidInputError, match="wz"):
+        VelocityLimits(vx=(0, 1), vy=(0, 0), wz=(float("nan"), 1.0))
+
+
+def test_send_before_connect_and_bad_command():
+    robot = FakeRobot()
+    with pytest.raises(PlatformError, match="not connected"):
+        robot.send(Command(0.1))
+    with robot:
+        with pytest.raises(InvalidInputError, match="command"):
+            robot.send((0.1, 0.0, 0.0))  # type: ignore[arg-type]
+
+
+def test_sends_latest_command_at_rate_and_clamps():
+    with FakeRobot() as robot:
+        robot.send(Command(5.0, 0.0, 0.3))
+        assert wait_for(lambda: robot.state().commanded == Command(2.0, 0.0, 0.3))
+        state = robot.state()
+        assert state.clamped and "vx 5.000 -> 2.000" in state.clamp_report
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+        assert not robot.state().clamped
+        time.sleep(0.1)
+    times = [t for t, _ in robot.frames]
+    periods = [b - a for a, b in itertools.pairwise(times)]
+    assert len(times) > 10
+    assert sorted(periods)[len(periods) // 2] == pytest.approx(1 / 200.0, rel=0.5)
+
+
+def test_watchdog_zeroes_a_stale_command_within_timeout():
+    with FakeRobot(command_timeout=0.1) as robot:
+        robot.send(Command(1.0, 0.0, 0.5))
+        sent_at = time.monotonic()
+        assert wait_for(lambda: robot.state().watchdog_tripped, timeout=1.0)
+        moving = [t for t, c in robot.frames if c != Command.zero()]
+        assert moving and moving[-1] - sent_at <= 0.1 + 0.05
+        assert robot.state().commanded == Command.zero()
+        robot.send(Command(0.5))  # a fresh command resumes and clears the flag
+        assert wait_for(lambda: robot.state().commanded == Command(0.5))
+        assert not robot.state().watchdog_tripped
+
+
+def test_stop_is_not_a_watchdog_trip():
+    with FakeRobot(command_timeout=0.05) as robot:
+        robot.send(Command(1.0))
+        robot.stop()
+        time.sleep(0.15)
+        assert robot.state().commanded == Command.zero()
+        assert not robot.state().watchdog_tripped
+
+
+def test_close_sends_stop_frames_then_closes_transport():
+    robot = FakeRobot(stop_frames=4)
+    robot.connect()
+    robot.send(Command(1.0))
+    assert wait_for(lambda: robot.state().commanded == Command(1.0))
+    robot.close()
+    assert [c for _, c in robot.frames[-4:]] == [Command.zero()] * 4
+    assert not robot.transport_open and not robot.connected
+    robot.close()  # idempotent
+
+
+def test_fault_that_stops_motion_gates_the_command():
+    with FakeRobot() as robot:
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+        robot.robot_faults = (Fault("estop", "pressed"),)
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command.zero())
+        assert "estop" in robot.state().fault_codes and not robot.state().motion_allowed
+        robot.robot_faults = (Fault("noise", "informational", stops_motion=False),)
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+
+
+def test_sender_exception_is_recorded_stops_robot_and_is_reraised():
+    robot = FakeRobot()
+    robot.fail_after = 5  # moving frames fail from the 6th on; stop frames still go through
+    robot.connect()
+    robot.send(Command(1.0))
+    assert wait_for(lambda: "sender_failed" in robot.state().fault_codes)
+    assert robot.frames[-1][1] == Command.zero()  # commanded to stop after the failure
+    with pytest.raises(PlatformError, match="link down") as info:
+        robot.send(Command(1.0))
+    assert isinstance(info.value.__cause__, OSError)
+    with pytest.raises(PlatformError):  # every later send fails too
+        robot.send(Command(1.0))
+    robot.close()  # already reported by send: close does not raise again
+    assert not robot.transport_open
+
+
+def test_sender_exception_surfaces_on_close_when_unreported():
+    robot = FakeRobot()
+    robot.fail_after = 3
+    robot.fail_stops = True  # even stop frames fail: the transport is gone
+    robot.connect()
+    assert wait_for(lambda: "sender_failed" in robot.state().fault_codes)
+    with pytest.raises(PlatformError, match="link down"):
+        robot.close()
+    assert not robot.transport_open
+
+
+def test_feedback_timeout_is_a_fault_that_stops_motion():
+    class Mute(FakeRobot):
+        fed_at = time.monotonic()  # one feedback, at class creation, then silence
+
+        def _feedback(self) -> Feedback:
+            return Feedback(received_at=self.fed_at)
+
+    with Mute(feedback_timeout=0.05) as robot:
+        robot.fed_at = time.monotonic()
+        robot.send(Command(1.0))
+        assert wait_for(lambda: "feedback_timeout" in robot.state().fault_codes)
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command.zero())
+        assert robot.state().feedback_age > 0.05
