@@ -1,0 +1,242 @@
+"""Benchmark adapters: one object per (solver, mode, settings) that the harness can time.
+
+Every adapter splits a solve into three steps so that only the solver's own work is timed:
+
+- ``prepare(problem)`` (untimed): convert the recorded QP to the solver's input format;
+- ``solve(prepared)`` (timed): the call a user of that interface makes each tick;
+- ``answer(raw)`` (untimed): x, the reported status and multipliers (qpsolvers' sign
+  convention), and the warm start kept for the next tick.
+
+``reset(problem)`` starts a tick sequence (persistent set-up; its time is reported apart).
+Modes: "cold" (nothing carried between solves: qpsolvers' ``solve_problem``, as qpbenchmark
+times it) and "warm" (one solver object set up once per sequence, data updated and the previous
+answer passed as warm start each tick).
+
+Native persistent OSQP and DAQP are the filter's own backends (``safety_filter.solvers``): the
+benchmark times exactly what the filter runs.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from checks import Multipliers
+from numpy.typing import NDArray
+from reference import as_qpsolvers, needs_sparse
+
+from safety_filter.qp_problem import QPProblem
+
+#: Accuracy presets as in qpbenchmark: name -> absolute tolerance (eps_rel = 0), None = the
+#: solver's own defaults.
+PRESETS: dict[str, float | None] = {"default": None, "low": 1e-3, "mid": 1e-6, "high": 1e-9}
+
+
+@dataclass
+class Answer:
+    """What a solver returned: ``x`` (n,) or None, whether it reported success, its status
+    text, multipliers (None when it gives none), and its iteration count (-1 if unknown)."""
+
+    x: NDArray[np.float64] | None
+    found: bool
+    status: str
+    multipliers: Multipliers | None
+    iterations: int = -1
+
+
+@dataclass
+class Backend(ABC):
+    """Base adapter; subclasses implement ``solve`` and ``answer``. ``name`` is unique within a run
+    (e.g. "qpsolvers:osqp", "casadi:qpoases", "native:osqp-polish"); ``settings`` are the solver
+    options actually used, recorded with the results."""
+
+    name: str
+    mode: str
+    preset: str
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @abstractmethod
+    def reset(self, problem: QPProblem) -> None:
+        """Start a new tick sequence at ``problem`` (set-up of persistent solvers)."""
+
+    def prepare(self, problem: QPProblem) -> Any:
+        """The solver's input for ``problem`` (untimed)."""
+        return problem
+
+    @abstractmethod
+    def solve(self, prepared: Any) -> Any:
+        """Solve once (this call is what is timed)."""
+
+    @abstractmethod
+    def answer(self, raw: Any, problem: QPProblem) -> Answer:
+        """Decode ``raw`` (untimed) and keep the warm start for the next tick."""
+
+
+# --- qpsolvers, cold --------------------------------------------------------------------------
+
+
+def qpsolvers_settings(solver: str, eps_abs: float | None) -> dict[str, Any]:
+    """qpbenchmark's tolerance settings for ``solver`` at ``eps_abs`` with eps_rel = 0 (see
+    qpbenchmark/solver_settings.py); ``{}`` for the solver's defaults or a solver without
+    tolerances (quadprog: exact active set)."""
+    if eps_abs is None:
+        return {}
+    table: dict[str, dict[str, float]] = {
+        "clarabel": {"tol_feas": eps_abs, "tol_gap_abs": eps_abs, "tol_gap_rel": 0.0},
+        "cvxopt": {"feastol": eps_abs},
+        "daqp": {"primal_tol": eps_abs, "dual_tol": eps_abs},
+        "ecos": {"feastol": eps_abs},
+        "highs": {"primal_feasibility_tolerance": eps_abs, "dual_feasibility_tolerance": eps_abs},
+        "hpipm": {"tol_stat": eps_abs, "tol_eq": eps_abs, "tol_ineq": eps_abs},
+        "osqp": {"eps_abs": eps_abs, "eps_rel": 0.0},
+        "piqp": {
+            "eps_abs": eps_abs,
+            "eps_rel": 0.0,
+            "eps_duality_gap_abs": eps_abs,
+            "eps_duality_gap_rel": 0.0,
+        },
+        "proxqp": {
+            "eps_abs": eps_abs,
+            "eps_rel": 0.0,
+            "eps_duality_gap_abs": eps_abs,
+            "eps_duality_gap_rel": 0.0,
+        },
+        "qpalm": {"eps_abs": eps_abs, "eps_rel": 0.0},
+        "scs": {"eps_abs": eps_abs, "eps_rel": 0.0},
+    }
+    return dict(table.get(solver, {}))
+
+
+@dataclass
+class QpsolversCold(Backend):
+    """``qpsolvers.solve_problem(problem, solver)``: a fresh solver each call, as qpbenchmark.
+    Dense input for dense solvers, CSC for sparse-only ones (converted before timing)."""
+
+    solver: str = ""
+
+    def reset(self, problem: QPProblem) -> None:
+        """Nothing to set up: every call starts from scratch."""
+
+    def prepare(self, problem: QPProblem) -> Any:
+        return as_qpsolvers(problem, sparse=needs_sparse(self.solver))
+
+    def solve(self, prepared: Any) -> Any:
+        import qpsolvers
+        from qpsolvers.exceptions import QPError
+
+        try:
+            return qpsolvers.solve_problem(prepared, solver=self.solver, **self.settings)
+        except QPError as err:  # qpsolvers' own "this solver cannot do it": a failed solve
+            return err
+
+    def answer(self, raw: Any, problem: QPProblem) -> Answer:
+        if isinstance(raw, Exception):
+            return Answer(None, False, f"error: {raw}", None)
+        x = None if raw.x is None else np.asarray(raw.x, dtype=float)
+        multipliers = None
+        if raw.z is not None and raw.z_box is not None:
+            multipliers = Multipliers(np.asarray(raw.z, float), np.asarray(raw.z_box, float))
+        status = "found" if raw.found else "not found"
+        return Answer(x, bool(raw.found), status, multipliers, _iterations(raw.extras))
+
+
+def _iterations(extras: dict) -> int:
+    """Iteration count from a qpsolvers ``Solution.extras`` when the solver reports one."""
+    info = extras.get("info")
+    for candidate in (getattr(info, "iter", None), extras.get("iter"), extras.get("iterations")):
+        if isinstance(candidate, (int, np.integer)):
+            return int(candidate)
+    return -1
+
+
+# --- casadi conic plugins, persistent ---------------------------------------------------------
+
+
+def casadi_options(plugin: str, eps_abs: float | None, polish: bool = True) -> dict[str, Any]:
+    """Options for ``casadi.conic(..., plugin, ...)``: quiet, no exception on failure, and the
+    preset's tolerance where the plugin has one. DAQP gets proximal-point iterations
+    (``eps_prox``) because the filter's Hessian is only semidefinite in the slack directions."""
+    options: dict[str, Any] = {"error_on_fail": False}
+    if plugin == "qpoases":
+        options["printLevel"] = "none"
+        if eps_abs is not None:
+            options["terminationTolerance"] = eps_abs
+    elif plugin == "osqp":
+        inner: dict[str, Any] = {"verbose": False, "polishing": polish}
+        if eps_abs is not None:
+            inner.update(eps_abs=eps_abs, eps_rel=0.0)
+        options["osqp"] = inner
+    elif plugin == "daqp":
+        inner = {"eps_prox": 1e-6}
+        if eps_abs is not None:
+            inner.update(primal_tol=eps_abs, dual_tol=eps_abs)
+        options["daqp"] = inner
+    elif plugin in ("proxqp", "piqp"):
+        options[plugin] = {} if eps_abs is None else {"eps_abs": eps_abs, "eps_rel": 0.0}
+    elif plugin == "highs":
+        options["highs"] = {"output_flag": False}
+    elif plugin == "qrqp":
+        options.update(print_iter=False, print_header=False, print_info=False)
+        if eps_abs is not None:
+            options.update(constr_viol_tol=eps_abs, dual_inf_tol=eps_abs)
+    return options
+
+
+@dataclass
+class CasadiConic(Backend):
+    """``casadi.conic`` with a QP plugin, built once per problem shape (dense sparsity), called
+    each tick with the new data and the previous x, lam_a, lam_x as warm start. Whether the
+    plugin uses the warm start is the plugin's choice (OSQP, proxqp do; qpOASES re-initialises
+    unless hot-started by casadi)."""
+
+    plugin: str = ""
+    _function: Any = None
+    _shape: tuple[int, int] = (0, 0)
+    _warm: dict[str, Any] = field(default_factory=dict)
+
+    def reset(self, problem: QPProblem) -> None:
+        import casadi
+
+        shape = (problem.n, problem.m)
+        if self._function is None or shape != self._shape:
+            sparsity = {
+                "h": casadi.Sparsity.dense(problem.n, problem.n),
+                "a": casadi.Sparsity.dense(problem.m, problem.n),
+            }
+            self._function = casadi.conic("qp", self.plugin, sparsity, self.settings)
+            self._shape = shape
+        self._warm = {}
+
+    def prepare(self, problem: QPProblem) -> Any:
+        import casadi
+
+        return {
+            "h": casadi.DM(problem.P),
+            "g": casadi.DM(problem.q),
+            "a": casadi.DM(problem.G),
+            "lba": -np.inf,
+            "uba": casadi.DM(problem.h),
+            "lbx": casadi.DM(problem.lb),
+            "ubx": casadi.DM(problem.ub),
+        }
+
+    def solve(self, prepared: Any) -> Any:
+        return self._function(**prepared, **self._warm)
+
+    def answer(self, raw: Any, problem: QPProblem) -> Answer:
+        stats = self._function.stats()
+        found = bool(stats.get("success", False))
+        x = np.asarray(raw["x"].full(), dtype=float).ravel()
+        lam_a = np.asarray(raw["lam_a"].full(), dtype=float).ravel()
+        lam_x = np.asarray(raw["lam_x"].full(), dtype=float).ravel()
+        self._warm = {"x0": raw["x"], "lam_a0": raw["lam_a"], "lam_x0": raw["lam_x"]}
+        iterations = stats.get("iter_count", -1)
+        return Answer(
+            x if np.all(np.isfinite(x)) else None,
+            found,
+            str(stats.get("return_status", "")),
+            Multipliers(lam_a, lam_x),
+            int(iterations) if isinstance(iterations, (int, float)) else -1,
+        )

@@ -1,0 +1,97 @@
+"""Two-core hygiene and the description of the machine a run came from.
+
+:func:`single_thread_environment` must run before numpy (or any BLAS user) is imported, which is
+why this module imports nothing heavy at load time.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+from importlib import metadata
+
+#: Environment variables that fix BLAS/OpenMP pools to one thread when set before import.
+THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "BLIS_NUM_THREADS",
+    "VECLIB_MAXIMUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+)
+
+#: Distributions whose versions are recorded with every result.
+PACKAGES = (
+    "safety-filter",
+    "numpy",
+    "scipy",
+    "qpsolvers",
+    "osqp",
+    "daqp",
+    "clarabel",
+    "quadprog",
+    "piqp",
+    "proxsuite",
+    "casadi",
+    "ruckig",
+    "threadpoolctl",
+)
+
+
+def single_thread_environment() -> None:
+    """Set every BLAS/OpenMP thread-count variable to 1 (call before importing numpy)."""
+    for name in THREAD_VARIABLES:
+        os.environ[name] = "1"
+
+
+def pin(cores: list[int]) -> list[int]:
+    """Pin this process to ``cores`` (Linux ``sched_setaffinity``); returns the affinity now in
+    force, which is the inherited one on systems without the call."""
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, cores)
+        return sorted(os.sched_getaffinity(0))
+    return cores
+
+
+def cpu_model() -> str:
+    """The CPU model name from /proc/cpuinfo, else ``platform.processor()``."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def package_versions() -> dict[str, str]:
+    """Installed version of each of :data:`PACKAGES` ("absent" when not installed)."""
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "absent"
+    return versions
+
+
+def describe() -> dict:
+    """CPU, OS, Python, package versions, thread pools and load: recorded beside results."""
+    from threadpoolctl import threadpool_info
+
+    return {
+        "cpu": cpu_model(),
+        "logical_cpus": os.cpu_count(),
+        "affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "platform": platform.platform(),
+        "python": sys.version.split()[0],
+        "packages": package_versions(),
+        "thread_variables": {name: os.environ.get(name) for name in THREAD_VARIABLES},
+        "threadpools": [
+            {key: pool.get(key) for key in ("internal_api", "num_threads", "version")}
+            for pool in threadpool_info()
+        ],
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+    }

@@ -1,0 +1,144 @@
+"""Recorded problem sets: the filter's QPs in tick order, and the tick inputs that produced them.
+
+A set ``NAME`` is two files in one folder, so a run can be repeated and shared:
+
+- ``NAME.npz``: the QPs, written by :func:`safety_filter.qp_problem.save_problems`;
+- ``NAME.json``: the set's description (scenario, number of people, robot, filter settings as
+  TOML text) and, per tick, the filter's inputs (time [s], nominal command, robot state, people,
+  as dataclass fields in SI units), from which the whole-tick mode replays the filter.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from checks import Tolerances
+from reference import Reference, reference_solution
+
+from safety_filter.qp_problem import QPProblem, load_problems, save_problems
+from safety_filter.types import Command, Person, RobotState
+
+
+@dataclass
+class TickInput:
+    """What ``SafetyFilter.step`` received on one tick (world frame, SI units)."""
+
+    t: float
+    nominal: Command
+    robot: RobotState
+    people: list[Person]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return {
+            "t": self.t,
+            "nominal": asdict(self.nominal),
+            "robot": asdict(self.robot),
+            "people": [asdict(person) for person in self.people],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TickInput:
+        """Inverse of :meth:`to_dict` (the types validate their fields)."""
+        return cls(
+            t=float(data["t"]),
+            nominal=Command(**data["nominal"]),
+            robot=RobotState(**data["robot"]),
+            people=[Person(**person) for person in data["people"]],
+        )
+
+
+@dataclass
+class ProblemSet:
+    """One recorded scenario.
+
+    Attributes:
+        name: file stem, e.g. "crowd-replay-20".
+        scenario: the simulator scenario it came from.
+        people: the largest number of people given to the filter on a tick.
+        robot: robot profile name.
+        config_toml: the FilterConfig used for recording, as TOML text.
+        nu: size of one command u_k (the leading ``nu`` variables of every QP are u_0).
+        problems: the QPs in tick order (ticks without a QP are absent).
+        ticks: every tick's inputs, in order.
+        references: the exact optimum of each problem (filled by :meth:`solve_references`).
+    """
+
+    name: str
+    scenario: str
+    people: int
+    robot: str
+    config_toml: str
+    nu: int
+    problems: list[QPProblem]
+    ticks: list[TickInput]
+    references: list[Reference] = field(default_factory=list)
+
+    def save(self, folder: str | Path) -> None:
+        """Write ``NAME.npz`` and ``NAME.json`` into ``folder`` (created if needed)."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        save_problems(folder / f"{self.name}.npz", self.problems)
+        description = {
+            "name": self.name,
+            "scenario": self.scenario,
+            "people": self.people,
+            "robot": self.robot,
+            "nu": self.nu,
+            "config_toml": self.config_toml,
+            "ticks": [tick.to_dict() for tick in self.ticks],
+        }
+        (folder / f"{self.name}.json").write_text(json.dumps(description), encoding="utf-8")
+
+    @classmethod
+    def load(cls, folder: str | Path, name: str) -> ProblemSet:
+        """Read the set ``name`` written by :meth:`save`."""
+        folder = Path(folder)
+        description = json.loads((folder / f"{name}.json").read_text(encoding="utf-8"))
+        return cls(
+            name=description["name"],
+            scenario=description["scenario"],
+            people=int(description["people"]),
+            robot=description["robot"],
+            config_toml=description["config_toml"],
+            nu=int(description["nu"]),
+            problems=load_problems(folder / f"{name}.npz"),
+            ticks=[TickInput.from_dict(tick) for tick in description["ticks"]],
+        )
+
+    def describe(self) -> dict[str, Any]:
+        """The set's description for results.json (no arrays)."""
+        first = self.problems[0]
+        return {
+            "name": self.name,
+            "scenario": self.scenario,
+            "people": self.people,
+            "robot": self.robot,
+            "qps": len(self.problems),
+            "ticks": len(self.ticks),
+            "variables": first.n,
+            "rows": first.m,
+            "hard_rows": int(first.hard_rows.sum()) if first.hard_rows is not None else 0,
+            "references": self.reference_sources(),
+            "config_toml": self.config_toml,
+        }
+
+    def reference_sources(self) -> dict[str, int]:
+        """How many problems each reference solver settled ("disputed": no agreement)."""
+        counts: dict[str, int] = {}
+        for reference in self.references:
+            counts[reference.source] = counts.get(reference.source, 0) + 1
+        return counts
+
+    def solve_references(self, tol: Tolerances) -> None:
+        """Compute the exact optimum of every problem (see :mod:`reference`)."""
+        self.references = [reference_solution(problem, tol) for problem in self.problems]
+
+
+def saved_sets(folder: str | Path) -> list[str]:
+    """Names of the sets in ``folder`` (those with both files), sorted."""
+    folder = Path(folder)
+    return sorted(p.stem for p in folder.glob("*.json") if (folder / f"{p.stem}.npz").is_file())
