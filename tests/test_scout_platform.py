@@ -1,0 +1,203 @@
+"""The Scout Mini CAN client closing the loop through the simulated base on python-can's virtual
+bus (a unique channel per test), and its faults."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+import uuid
+
+import pytest
+
+can = pytest.importorskip("can")
+
+from platforms.scout_mini import ScoutMini, SimulatedScoutMini, encode_motion  # noqa: E402
+from safety_filter.exceptions import PlatformError  # noqa: E402
+from safety_filter.types import Command  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def no_thread_left():
+    before = set(threading.enumerate())
+    yield
+    deadline = time.monotonic() + 2.0
+    while set(threading.enumerate()) - before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not set(threading.enumerate()) - before
+
+
+@pytest.fixture
+def channel() -> str:
+    return f"scout-{uuid.uuid4().hex}"
+
+
+@pytest.fixture
+def raw(channel):
+    """A bus to inject frames on."""
+    bus = can.Bus(channel=channel, interface="virtual")
+    yield bus
+    bus.shutdown()
+
+
+def frame(arbitration_id: int, data: bytes) -> can.Message:
+    return can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False)
+
+
+def drive(platform, command: Command, seconds: float, period: float = 0.02) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        platform.send(command)
+        time.sleep(period)
+
+
+def wait_for(predicate, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+def test_closed_loop_selects_can_control_and_moves(channel):
+    with SimulatedScoutMini(channel) as sim:
+        assert sim.control_mode == 0  # standby at power-up
+        with ScoutMini(channel, "virtual") as base:
+            assert sim.control_mode == 1
+            drive(base, Command(0.5, 0.0, 0.5), 0.6)
+            state = base.state()
+            assert sim.last_command == (0.5, 0.5)  # linear and angular both sent
+            assert state.velocity == pytest.approx((0.5, 0.0, 0.5))
+            assert state.mode == "can" and state.battery_voltage == pytest.approx(25.2)
+            assert state.faults == () and state.feedback_age < 0.1
+            x, y, yaw = sim.pose
+            assert 0.5 * 0.45 < yaw < 0.5 * 0.75
+            assert x == pytest.approx(math.sin(yaw), rel=0.05)  # arc of radius 1 m
+            assert y == pytest.approx(1.0 - math.cos(yaw), rel=0.1)
+            assert state.odometry == pytest.approx(sim.pose, abs=0.03)
+            left, right = base.wheel_odometers
+            assert right > left > 0
+        assert sim.last_command == (0.0, 0.0)
+        assert sim.velocity == (0.0, 0.0)
+
+
+def test_lateral_speed_is_clamped_and_reported(channel):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.2, 0.3, 0.0), 0.1)
+        state = base.state()
+        assert state.clamped and "vy 0.300 -> 0.000" in state.clamp_report
+        assert sim.last_command == (0.2, 0.0)
+
+
+def test_simulated_base_ignores_motion_in_standby_and_stops_after_500_ms(channel, raw):
+    with SimulatedScoutMini(channel) as sim:
+        for _ in range(5):
+            raw.send(frame(0x111, encode_motion(0.5, 0.0)))
+            time.sleep(0.02)
+        assert sim.velocity == (0.0, 0.0) and sim.pose == (0.0, 0.0, 0.0)
+        raw.send(frame(0x421, b"\x01"))
+        assert wait_for(lambda: sim.control_mode == 1)
+        raw.send(frame(0x111, encode_motion(0.5, 0.0)))
+        assert wait_for(lambda: sim.velocity == (0.5, 0.0))
+        went_quiet = time.monotonic()
+        assert wait_for(lambda: sim.velocity == (0.0, 0.0), timeout=1.5)
+        assert time.monotonic() - went_quiet == pytest.approx(0.5, abs=0.15)
+
+
+def test_estop_mid_run_stops_commanding_motion(channel):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.4), 0.1)
+        assert sim.velocity == (0.4, 0.0)
+        sim.set_estop(True)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end and "estop" not in base.state().fault_codes:
+            base.send(Command(0.4))
+            time.sleep(0.01)
+        drive(base, Command(0.4), 0.06)
+        assert "estop" in base.state().fault_codes
+        assert sim.last_command == (0.0, 0.0) and base.state().commanded == Command.zero()
+        sim.set_estop(False)  # released: commands resume while the caller keeps sending
+        assert wait_for(lambda: base.state().faults == ())
+        drive(base, Command(0.4), 0.06)
+        assert sim.last_command == (0.4, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("inject", "code", "text"),
+    [
+        (lambda sim: sim.set_error(0x0100), "error_bits", "motor driver"),
+        (lambda sim: sim.set_rc_override(True), "rc_override", "RC"),
+    ],
+)
+def test_error_bits_and_rc_override_stop_motion(channel, inject, code, text):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.3), 0.1)
+        inject(sim)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end and code not in base.state().fault_codes:
+            base.send(Command(0.3))
+            time.sleep(0.01)
+        drive(base, Command(0.3), 0.06)
+        fault = next(f for f in base.state().faults if f.code == code)
+        assert text in fault.message and fault.stops_motion
+        assert sim.last_command == (0.0, 0.0)
+        assert sim.velocity == (0.0, 0.0)
+
+
+def test_can_error_frames_are_reported_without_losing_control(channel, raw):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.3), 0.06)
+        for _ in range(3):
+            raw.send(can.Message(is_error_frame=True, arbitration_id=0x20000004))
+        assert wait_for(lambda: "can_error_frames" in base.state().fault_codes)
+        drive(base, Command(0.3), 0.06)
+        state = base.state()
+        assert state.bad_packets >= 3 and state.motion_allowed
+        assert sim.last_command == (0.3, 0.0) and sim.error_frames == 3
+    assert sim.last_command == (0.0, 0.0)
+
+
+def test_stalled_caller_watchdog_stops_base_within_timeout(channel):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.5), 0.1)
+        base.send(Command(0.5))
+        last_send = time.monotonic()
+        assert wait_for(lambda: sim.last_command == (0.0, 0.0), timeout=1.0)
+        assert time.monotonic() - last_send < 0.2 + 0.1
+        assert base.state().watchdog_tripped
+
+
+def test_base_that_disappears_is_a_fault_and_close_still_works(channel):
+    sim = SimulatedScoutMini(channel).start()
+    try:
+        base = ScoutMini(channel, "virtual").connect()
+        drive(base, Command(0.3), 0.06)
+    finally:
+        sim.close()
+    time.sleep(0.2)
+    state = base.state()
+    assert "feedback_timeout" in state.fault_codes and state.commanded == Command.zero()
+    base.close()
+    assert not base.connected
+
+
+def test_v1_firmware_is_refused(channel):
+    with SimulatedScoutMini(channel, protocol_v1=True) as sim:
+        with pytest.raises(PlatformError, match="V1"):
+            ScoutMini(channel, "virtual", connect_timeout=0.5).connect()
+        assert sim.control_mode == 0
+
+
+def test_connect_times_out_clearly(channel):
+    with pytest.raises(PlatformError, match="no 0x211 status"):
+        ScoutMini(channel, "virtual", connect_timeout=0.15).connect()
+    with SimulatedScoutMini(channel) as sim:
+        sim.set_rc_override(True)
+        with pytest.raises(PlatformError, match="SWB"):
+            ScoutMini(channel, "virtual", connect_timeout=0.25).connect()
+
+
+def test_unknown_interface_is_a_platform_error():
+    with pytest.raises(PlatformError, match="cannot open CAN"):
+        ScoutMini("can0", "no-such-interface").connect()
