@@ -1,0 +1,458 @@
+"""Pictures of runs and of the model: top-down zones + speed profile, animations, field contours.
+
+- :func:`plot_run`: the paper's Fig. 6 and Fig. 9 side by side. Left, top-down: each person's
+  golden-ratio zones (red safety zone to green distant social zone) stretched by their motion
+  (:func:`~safety_filter.proxemics.directional_safety_distance`), their path in blue, the
+  robot's path and its camera field of view in light blue. Right: robot speed against the
+  distance to the engaged (else the nearest) person, over the zone bands.
+- :func:`animate_run`: the top-down view over time, as a GIF (pillow) or MP4 (ffmpeg).
+- :func:`plot_speed_field`: contours of the speed-limit field around one (moving) person.
+
+matplotlib is optional (the ``plot`` extra) and imported only when a function here is called;
+figures are drawn with the Agg canvas, so no display is needed.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import InvalidInputError, MissingDependencyError
+from .proxemics import (
+    ZONE_NAMES,
+    ProxemicParams,
+    directional_safety_distance,
+    motion_heading,
+    person_fields,
+    speed_limit,
+)
+from .sim.log import RunLog
+from .types import Person
+
+#: Zone colours from the safety zone (red) to the distant social zone (green), as in Fig. 6.
+ZONE_COLOURS: tuple[str, ...] = ("#d62728", "#ff7f0e", "#f2c40f", "#9acd32", "#2ca02c")
+#: Horizontal field of view [rad] and drawn range [m] of the robot's camera (ZED 2i: 110 deg).
+CAMERA_FOV: float = math.radians(110.0)
+CAMERA_RANGE: float = 4.0
+PERSON_PATH_COLOUR = "#1f77b4"
+FOV_COLOUR = "#9ecae1"
+
+
+def _matplotlib():
+    try:
+        import matplotlib
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as err:
+        raise MissingDependencyError("matplotlib", "plot", "plots and animations") from err
+    return matplotlib, Figure, FigureCanvasAgg
+
+
+def _new_figure(size: tuple[float, float], *, panels: int = 1):
+    _, figure_cls, canvas_cls = _matplotlib()
+    fig = figure_cls(figsize=size, layout="constrained")
+    canvas_cls(fig)
+    axes = fig.subplots(1, panels, squeeze=False)[0]
+    return fig, axes
+
+
+def zone_outlines(person: Person, params: ProxemicParams, *, samples: int = 181) -> np.ndarray:
+    """(5, samples, 2) boundaries [m] of the person's five zones, world frame.
+
+    Boundary i at bearing alpha is ``directional_safety_distance(alpha) * phi**i``; a person
+    without a heading gets the full closing-speed term in every direction (as the field does).
+    """
+    heading = motion_heading(
+        np.array([person.velocity]),
+        np.array([np.nan if person.heading is None else person.heading]),
+        params,
+    )[0]
+    defined = math.isfinite(heading)
+    alpha = np.linspace(-math.pi, math.pi, samples)
+    d = directional_safety_distance(
+        person.speed, alpha if defined else np.zeros_like(alpha), params, person.radius
+    )
+    psi = heading if defined else 0.0
+    direction = np.stack([np.cos(psi + alpha), np.sin(psi + alpha)], axis=1)
+    scale = params.phi ** np.arange(5)
+    return (
+        np.asarray(person.position)
+        + scale[:, None, None] * np.asarray(d)[None, :, None] * direction
+    )
+
+
+def zone_bounds_towards(person: Person, point, params: ProxemicParams) -> list[float]:
+    """The five zone boundaries [m] of ``person`` in the direction of ``point`` (x, y) [m]."""
+    _, _, d_safety = person_fields(np.asarray(point, dtype=float), [person], params)
+    return [float(d_safety[0]) * params.phi**i for i in range(5)]
+
+
+def _draw_zones(ax, person: Person, params: ProxemicParams, *, alpha: float = 0.45) -> list:
+    """Fill each zone's ring (between consecutive boundaries) in its colour."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+
+    outlines = zone_outlines(person, params)
+    patches = []
+    for i in range(5):
+        outer = outlines[i]
+        parts = [outer]
+        codes = [MplPath.MOVETO, *[MplPath.LINETO] * (len(outer) - 1)]
+        if i > 0:
+            parts.append(outlines[i - 1][::-1])
+            codes += [MplPath.MOVETO, *[MplPath.LINETO] * (len(outer) - 1)]
+        patch = PathPatch(
+            MplPath(np.concatenate(parts), codes),
+            facecolor=ZONE_COLOURS[i],
+            alpha=alpha,
+            lw=0,
+            zorder=1,
+        )
+        ax.add_patch(patch)
+        patches.append(patch)
+    return patches
+
+
+def _draw_robot(ax, x: float, y: float, yaw: float, size: float = 0.45) -> None:
+    """The robot as a triangle pointing along its heading (sensor origin at the tip's base)."""
+    from matplotlib.patches import Polygon
+
+    shape = np.array([[size, 0.0], [-0.5 * size, 0.45 * size], [-0.5 * size, -0.45 * size]])
+    c, sn = math.cos(yaw), math.sin(yaw)
+    world = shape @ np.array([[c, sn], [-sn, c]]) + (x, y)
+    ax.add_patch(
+        Polygon(world, closed=True, facecolor="black", edgecolor="white", lw=0.8, zorder=6)
+    )
+
+
+def _draw_fov(ax, x: float, y: float, yaw: float):
+    from matplotlib.patches import Wedge
+
+    angles = (math.degrees(yaw - CAMERA_FOV / 2), math.degrees(yaw + CAMERA_FOV / 2))
+    # A light fill under the zones and its outline above them.
+    ax.add_patch(Wedge((x, y), CAMERA_RANGE, *angles, color=FOV_COLOUR, alpha=0.5, lw=0, zorder=0))
+    ax.add_patch(
+        Wedge(
+            (x, y),
+            CAMERA_RANGE,
+            *angles,
+            fill=False,
+            edgecolor="#4a90c8",
+            lw=1.0,
+            ls="--",
+            zorder=2,
+        )
+    )
+
+
+def _people_at(log: RunLog, k: int) -> list[Person]:
+    return [
+        Person(
+            r["id"],
+            (r["x"], r["y"]),
+            (r["vx"], r["vy"]),
+            r["heading"],
+            r.get("radius"),
+            engaged=r["engaged"],
+        )
+        for r in log.ticks[k]["people"]
+    ]
+
+
+def _snapshot_tick(log: RunLog) -> int:
+    """The tick to draw the zones at: the robot's stop, else its closest approach."""
+    from .sim.metrics import compute_metrics
+
+    metrics = compute_metrics(log)
+    times = log.t
+    if metrics.time_to_stop is not None:
+        return int(np.argmin(np.abs(times - metrics.time_to_stop)))
+    pos = log.robot_position
+    best, best_k = math.inf, len(log.ticks) - 1
+    for k, tick in enumerate(log.ticks):
+        for r in tick["people"]:
+            d = math.hypot(r["x"] - pos[k, 0], r["y"] - pos[k, 1])
+            if d < best:
+                best, best_k = d, k
+    return best_k
+
+
+def _reference_person(log: RunLog, k: int) -> int | str | None:
+    engaged = log.engaged_id()
+    if engaged is not None:
+        return engaged
+    people = log.ticks[k]["people"]
+    if not people:
+        return None
+    x, y = log.robot_position[k]
+    return min(people, key=lambda r: math.hypot(r["x"] - x, r["y"] - y))["id"]
+
+
+def _top_down(ax, log: RunLog, k: int, *, trail_to: int | None = None, view: tuple | None = None):
+    params = log.params
+    pos = log.robot_position
+    last = len(log.ticks) - 1 if trail_to is None else trail_to
+    x, y = pos[k]
+    yaw = log.robot("yaw")[k]
+    _draw_fov(ax, x, y, yaw)
+    for track in log.people_tracks().values():
+        shown = track.tick <= last
+        if np.any(shown):
+            ax.plot(*track.position[shown].T, color=PERSON_PATH_COLOUR, lw=1.2, zorder=3)
+    for person in _people_at(log, k):
+        _draw_zones(ax, person, params)
+        ax.plot(*person.position, "o", color=PERSON_PATH_COLOUR, ms=5, zorder=4)
+        if person.speed > 0.05:
+            ax.arrow(
+                *person.position,
+                *(0.6 * np.asarray(person.velocity)),
+                width=0.03,
+                color="black",
+                zorder=4,
+            )
+    ax.plot(*pos[: last + 1].T, color="black", lw=1.5, zorder=3, label="robot path")
+    ax.plot(*pos[0], "s", color="grey", ms=6, zorder=3, label="robot start")
+    _draw_robot(ax, x, y, yaw)
+    goal = log.header.get("goal")
+    if goal is not None:
+        ax.plot(*goal, "x", color="black", ms=8, zorder=3, label="goal")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if view is not None:
+        ax.set_xlim(view[0], view[1])
+        ax.set_ylim(view[2], view[3])
+    ax.grid(alpha=0.3)
+
+
+def _zone_legend(ax):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(color=ZONE_COLOURS[i], alpha=0.5, label=ZONE_NAMES[i].replace("_", " "))
+        for i in range(5)
+    ]
+    handles.append(Patch(color=FOV_COLOUR, alpha=0.5, label="robot field of view"))
+    handles.append(Line2D([], [], color=PERSON_PATH_COLOUR, lw=1.2, label="person path"))
+    return handles
+
+
+def _view(
+    log: RunLog, margin: float = 1.5, min_aspect: float = 0.6
+) -> tuple[float, float, float, float]:
+    """Plot limits [m] around the robot's path and the people near it."""
+    pos = log.robot_position
+    lo, hi = pos.min(axis=0) - margin, pos.max(axis=0) + margin
+    near = [
+        (r["x"], r["y"])
+        for tick in log.ticks
+        for r in tick["people"]
+        if np.min(np.hypot(pos[:, 0] - r["x"], pos[:, 1] - r["y"])) < 4.0
+    ]
+    if near:
+        pts = np.asarray(near)
+        lo = np.minimum(lo, pts.min(axis=0) - margin)
+        hi = np.maximum(hi, pts.max(axis=0) + margin)
+    # No thinner than min_aspect (height / width) either way, so the zones stay readable.
+    size = hi - lo
+    centre = (hi + lo) / 2
+    size = np.maximum(size, min_aspect * size[::-1])
+    lo, hi = centre - size / 2, centre + size / 2
+    return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
+
+
+def plot_run(log: RunLog, path: str | Path | None = None, *, title: str | None = None) -> Any:
+    """The run figure (see the module docstring); saved to ``path`` (.png, .pdf, .svg) if given.
+
+    Returns the matplotlib Figure.
+    """
+    if not log.ticks:
+        raise InvalidInputError("log", "the run log has no ticks")
+    fig, (top, profile) = _new_figure((13.0, 5.2), panels=2)
+    k = _snapshot_tick(log)
+    _top_down(top, log, k, view=_view(log))
+    top.set_title(f"top-down at t = {log.t[k]:.1f} s")
+    handles, _ = top.get_legend_handles_labels()
+    top.legend(
+        handles=handles + _zone_legend(top),
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=4,
+        fontsize=7,
+        frameon=False,
+    )
+
+    ref = _reference_person(log, k)
+    if ref is not None:
+        _speed_profile(profile, log, ref, k)
+    else:
+        profile.text(0.5, 0.5, "nobody in the scene", ha="center", transform=profile.transAxes)
+    fig.suptitle(title or _title(log))
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+def _title(log: RunLog) -> str:
+    parts = [log.header.get("scenario") or "run", log.header.get("robot") or ""]
+    return "  ".join(p for p in parts if p)
+
+
+def _speed_profile(ax, log: RunLog, ref: int | str, k_snapshot: int) -> None:
+    params = log.params
+    track = log.people_tracks()[ref]
+    pos = log.robot_position[track.tick]
+    rel = track.position - pos
+    distance = np.hypot(rel[:, 0], rel[:, 1])
+    speed = np.hypot(*log.robot_velocity[track.tick].T)
+    nominal = np.hypot(*log.commands("nominal")[track.tick, :2].T)
+    # Zone bands for the person's state at the snapshot, towards the robot.
+    people = {p.id: p for p in _people_at(log, min(k_snapshot, len(log.ticks) - 1))}
+    person = people.get(ref)
+    if person is None:
+        person = Person(ref, tuple(track.position[-1]), tuple(track.velocity[-1]))
+    robot_xy = log.robot_position[k_snapshot]
+    bounds = [0.0, *zone_bounds_towards(person, robot_xy, params)]
+    top = max(float(distance.max()), bounds[-1] * 1.1)
+    for i in range(5):
+        ax.axvspan(bounds[i], bounds[i + 1], color=ZONE_COLOURS[i], alpha=0.25, lw=0)
+        ax.text(
+            (bounds[i] + bounds[i + 1]) / 2,
+            0.98,
+            ZONE_NAMES[i].replace("_", " "),
+            rotation=90,
+            ha="center",
+            va="top",
+            fontsize=7,
+            transform=ax.get_xaxis_transform(),
+        )
+    ax.plot(distance, nominal, "--", color="grey", lw=1, label="nominal command")
+    ax.plot(distance, speed, color="black", lw=1.8, label="robot speed")
+    ax.plot(distance[-1], speed[-1], "o", color="black", ms=5)
+    ax.set_xlim(top, 0.0)
+    ax.set_ylim(0.0, max(1.05 * float(max(speed.max(), nominal.max())), 0.1))
+    ax.set_xlabel(f"distance to person {ref} [m]  (robot approaches to the right)")
+    ax.set_ylabel("speed [m/s]")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def animate_run(
+    log: RunLog, path: str | Path, *, fps: int = 10, max_frames: int = 80, dpi: int = 80
+) -> Path:
+    """Animate the top-down view of a run; ``.gif`` via pillow, ``.mp4`` via ffmpeg.
+
+    Frames are evenly spaced ticks, at most ``max_frames``. Returns the path written.
+
+    Raises:
+        MissingDependencyError: matplotlib (or pillow for GIF) missing.
+        InvalidInputError: unknown suffix, or ``.mp4`` without ffmpeg on the PATH.
+    """
+    from matplotlib import animation
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        try:
+            import PIL  # noqa: F401
+        except ImportError as err:
+            raise MissingDependencyError("pillow", "plot", "GIF animations") from err
+        writer = animation.PillowWriter(fps=fps)
+    elif suffix == ".mp4":
+        if shutil.which("ffmpeg") is None:
+            raise InvalidInputError("path", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        raise InvalidInputError("path", f"expected a .gif or .mp4 file, got {path.name!r}")
+    if not log.ticks:
+        raise InvalidInputError("log", "the run log has no ticks")
+    frames = np.unique(
+        np.linspace(0, len(log.ticks) - 1, min(max_frames, len(log.ticks))).astype(int)
+    )
+    view = _view(log)
+    fig, (ax,) = _new_figure((7.0, 5.0))
+
+    def draw(k: int):
+        ax.clear()
+        _top_down(ax, log, int(k), trail_to=int(k), view=view)
+        tick = log.ticks[int(k)]
+        speed = math.hypot(tick["robot"]["vx"], tick["robot"]["vy"])
+        ax.set_title(
+            f"{_title(log)}   t = {tick['t']:5.1f} s   speed {speed:4.2f} m/s   {tick['status']}"
+        )
+        return []
+
+    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    movie.save(str(path), writer=writer, dpi=dpi)
+    return path
+
+
+def plot_speed_field(
+    person: Person,
+    params: ProxemicParams | None = None,
+    path: str | Path | None = None,
+    *,
+    extent: float = 5.0,
+    resolution: int = 201,
+) -> Any:
+    """Contours of the speed-limit field [m/s] around ``person``, ``extent`` [m] each way.
+
+    The golden-ratio zone boundaries are drawn on top (red to green) and the person's velocity
+    as an arrow. Saved to ``path`` if given; returns the Figure.
+    """
+    params = params or ProxemicParams()
+    if not (math.isfinite(extent) and extent > 0) or resolution < 10:
+        raise InvalidInputError("extent", "extent must be > 0 [m] and resolution >= 10")
+    cx, cy = person.position
+    xs = np.linspace(cx - extent, cx + extent, resolution)
+    ys = np.linspace(cy - extent, cy + extent, resolution)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1)
+    value = speed_limit(grid, [person], params)
+    fig, (ax,) = _new_figure((7.0, 6.0))
+    levels = np.linspace(0.0, params.amplitude, 11)
+    filled = ax.contourf(xs, ys, value, levels=levels, cmap="viridis")
+    ax.contour(xs, ys, value, levels=levels, colors="white", linewidths=0.4, alpha=0.6)
+    fig.colorbar(filled, ax=ax, label="speed limit [m/s]")
+    outlines = zone_outlines(person, params)
+    for i in range(5):
+        ax.plot(
+            *outlines[i].T, color=ZONE_COLOURS[i], lw=1.6, label=ZONE_NAMES[i].replace("_", " ")
+        )
+    ax.plot(cx, cy, "o", color="white", ms=5)
+    if person.speed > 0:
+        ax.arrow(
+            cx,
+            cy,
+            *(np.asarray(person.velocity) / max(person.speed, 1e-9)),
+            width=0.05,
+            color="white",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(ys[0], ys[-1])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(
+        f"speed-limit field, person at {person.speed:.2f} m/s "
+        f"(sigma_0 {params.sigma_0} m, A {params.amplitude} m/s)"
+    )
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+__all__ = [
+    "ZONE_COLOURS",
+    "animate_run",
+    "plot_run",
+    "plot_speed_field",
+    "zone_bounds_towards",
+    "zone_outlines",
+]
