@@ -183,6 +183,8 @@ class Platform(ABC):
             feedback arrived for longer than this [s].
         limits: velocity limits every command is clamped to.
         stop_frames: stop frames sent when the sender thread ends (close or failure).
+        link_timeout: transient send errors (see :meth:`_is_transient`) are retried for this
+            long [s], reported as a ``link_errors`` fault, before the sender thread fails.
     """
 
     def __init__(
@@ -193,11 +195,13 @@ class Platform(ABC):
         feedback_timeout: float,
         limits: VelocityLimits,
         stop_frames: int = 5,
+        link_timeout: float = 0.5,
     ) -> None:
         for name, value in (
             ("rate_hz", rate_hz),
             ("command_timeout", command_timeout),
             ("feedback_timeout", feedback_timeout),
+            ("link_timeout", link_timeout),
         ):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise InvalidInputError(name, f"must be a positive number, got {value!r}")
@@ -210,6 +214,7 @@ class Platform(ABC):
         self.feedback_timeout = float(feedback_timeout)
         self.limits = limits
         self.stop_frames = stop_frames
+        self.link_timeout = float(link_timeout)
         self._lock = threading.Lock()
         self._stop_requested = threading.Event()
         self._thread: threading.Thread | None = None
@@ -224,6 +229,8 @@ class Platform(ABC):
         self._watchdog_tripped = False
         self._sender_error: Exception | None = None
         self._error_surfaced = False
+        self._link_failing_since: float | None = None
+        self._link_error: Exception | None = None
 
     # -- robot hooks ---------------------------------------------------------------------------
 
@@ -245,6 +252,14 @@ class Platform(ABC):
     @abstractmethod
     def _close_transport(self) -> None:
         """Close the transport (the sender thread has ended)."""
+
+    def _is_transient(self, error: Exception) -> bool:
+        """True if a send error may clear by itself (no buffer space, network unreachable).
+
+        Transient errors are retried at the send rate for up to ``link_timeout``; any other
+        error fails the sender thread at once. The default treats none as transient.
+        """
+        return False
 
     # -- public API ----------------------------------------------------------------------------
 
@@ -363,6 +378,14 @@ class Platform(ABC):
                     f"no feedback for {age:.3f} s (limit {self.feedback_timeout} s)",
                 )
             )
+        failing_since = self._link_failing_since
+        if failing_since is not None:
+            faults.append(
+                Fault(
+                    "link_errors",
+                    f"sending fails for {now - failing_since:.3f} s: {self._link_error!r}",
+                )
+            )
         error = self._sender_error
         if error is not None:
             faults.append(Fault("sender_failed", f"sender thread failed: {error!r}"))
@@ -390,9 +413,27 @@ class Platform(ABC):
         return latest
 
     def _transmit_recorded(self, command: Command) -> None:
-        self._transmit(command)
+        """Transmit; tolerate transient link errors for up to ``link_timeout``, then raise."""
+        try:
+            self._transmit(command)
+        except Exception as err:
+            if not self._is_transient(err):
+                raise
+            now = time.monotonic()
+            with self._lock:
+                if self._link_failing_since is None:
+                    self._link_failing_since = now
+                    logger.warning("%s: sending failed (retrying): %r", type(self).__name__, err)
+                self._link_error = err
+                failing_for = now - self._link_failing_since
+            if failing_for > self.link_timeout:
+                raise
+            return
         with self._lock:
             self._commanded = command
+            if self._link_failing_since is not None:
+                logger.warning("%s: sending works again", type(self).__name__)
+                self._link_failing_since = None
 
     def _run(self) -> None:
         period = 1.0 / self.rate_hz

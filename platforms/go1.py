@@ -16,6 +16,7 @@ The codec and the simulated robot are re-exported here: ``pack_high_cmd``, ``par
 
 from __future__ import annotations
 
+import errno
 import logging
 import socket
 import threading
@@ -61,6 +62,11 @@ STAND_BELOW = (1e-3, 1e-3)
 
 Backend = Literal["udp", "sdk"]
 
+#: errno values of a send that may succeed again (buffer full, network down or unreachable).
+TRANSIENT_ERRNOS = frozenset(
+    {errno.EAGAIN, errno.ENOBUFS, errno.ENETDOWN, errno.ENETUNREACH, errno.EHOSTUNREACH}
+)
+
 #: Packets read per cycle at most through the SDK backend (bounds the loop if the robot floods).
 _SDK_MAX_READS = 64
 
@@ -77,6 +83,8 @@ class Go1(Platform):
         command_timeout: watchdog: zero velocity after this long without :meth:`send` [s].
         feedback_timeout: a ``feedback_timeout`` fault (zero velocity) after this long without a
             valid HighState [s].
+        link_timeout: how long a transient send error (network unreachable, no buffer space:
+            :data:`TRANSIENT_ERRNOS`) is retried before the sender thread fails [s].
         connect_timeout: :meth:`connect` fails when no HighState arrives within this [s].
         gait_type: walking gait for velocity commands (1 trot, 2 trot running, 3 climb stair).
         limits: the deployment's own velocity limits, intersected with the gait's ranges.
@@ -95,6 +103,7 @@ class Go1(Platform):
         command_timeout: float = 0.2,
         feedback_timeout: float = 0.25,
         connect_timeout: float = 1.0,
+        link_timeout: float = 0.5,
         gait_type: int = GAIT_TROT,
         limits: VelocityLimits | None = None,
         backend: Backend = "udp",
@@ -112,6 +121,7 @@ class Go1(Platform):
             command_timeout=command_timeout,
             feedback_timeout=feedback_timeout,
             limits=gait_limits if limits is None else gait_limits.intersect(limits),
+            link_timeout=link_timeout,
         )
         if not (isinstance(connect_timeout, (int, float)) and connect_timeout > 0):
             raise InvalidInputError("connect_timeout", f"must be > 0, got {connect_timeout!r}")
@@ -186,6 +196,9 @@ class Go1(Platform):
             received_at=received_at,
             bad_packets=bad,
         )
+
+    def _is_transient(self, error: Exception) -> bool:
+        return isinstance(error, OSError) and error.errno in TRANSIENT_ERRNOS
 
     def _close_transport(self) -> None:
         if self._link is not None:
@@ -305,6 +318,7 @@ __all__ = [
     "HIGH_STATE_SIZE",
     "MODE_NAMES",
     "STAND_BELOW",
+    "TRANSIENT_ERRNOS",
     "Go1",
     "HighCmd",
     "HighState",

@@ -60,6 +60,8 @@ logger = logging.getLogger(__name__)
 
 #: Period of the 0x421 re-send while waiting for CAN control to be confirmed [s].
 CONTROL_RETRY = 0.05
+#: Longest wait for room in the transmit queue [s].
+SEND_TIMEOUT = 0.01
 #: CAN error frames stay reported for this long after the last one [s].
 ERROR_FRAME_HOLD = 1.0
 #: Longest gap integrated as one odometry step; longer gaps are not integrated [s].
@@ -77,6 +79,8 @@ class ScoutMini(Platform):
         feedback_timeout: a fault (zero speed) after this long without 0x221 [s].
         status_timeout: a fault (zero speed) after this long without 0x211 [s].
         connect_timeout: how long :meth:`connect` waits for CAN control to be confirmed [s].
+        link_timeout: how long ``can.CanOperationError`` on send (e.g. transmit buffer full) is
+            retried before the sender thread fails [s].
         limits: the deployment's own limits, intersected with the hardware's.
         bus_options: extra keyword arguments for ``can.Bus`` (e.g. ``bitrate``).
     """
@@ -91,6 +95,7 @@ class ScoutMini(Platform):
         feedback_timeout: float = 0.15,
         status_timeout: float = 0.5,
         connect_timeout: float = 1.0,
+        link_timeout: float = 0.5,
         limits: VelocityLimits | None = None,
         bus_options: dict[str, Any] | None = None,
     ) -> None:
@@ -99,6 +104,7 @@ class ScoutMini(Platform):
             command_timeout=command_timeout,
             feedback_timeout=feedback_timeout,
             limits=SCOUT_MINI_LIMITS if limits is None else SCOUT_MINI_LIMITS.intersect(limits),
+            link_timeout=link_timeout,
         )
         for name, value in (
             ("status_timeout", status_timeout),
@@ -119,6 +125,7 @@ class ScoutMini(Platform):
     def _open(self) -> None:
         can = load_python_can()
         self._message = can.Message
+        self._operation_error = can.CanOperationError
         try:
             bus = can.Bus(channel=self.channel, interface=self.interface, **self.bus_options)
         except (can.CanError, OSError, ValueError) as err:
@@ -166,9 +173,11 @@ class ScoutMini(Platform):
         )
 
     def _send_frame(self, arbitration_id: int, data: bytes) -> None:
-        self._bus.send(
-            self._message(arbitration_id=arbitration_id, data=data, is_extended_id=False)
-        )
+        message = self._message(arbitration_id=arbitration_id, data=data, is_extended_id=False)
+        self._bus.send(message, timeout=SEND_TIMEOUT)
+
+    def _is_transient(self, error: Exception) -> bool:
+        return isinstance(error, self._operation_error)
 
     def _transmit(self, command: Command) -> None:
         self._send_frame(MOTION_COMMAND_ID, encode_motion(command.vx, command.wz))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import importlib.util
 import math
 import socket
@@ -210,3 +211,22 @@ def test_sdk_backend_closes_the_loop():
             assert dog.state().velocity == pytest.approx((0.5, 0.1, 0.5), abs=1e-6)
             assert sim.crc_errors == 0 and sim.pose[0] > 0.05
         assert_stopped(sim)
+
+
+def test_network_unreachable_for_a_moment_is_survived(monkeypatch):
+    with SimulatedGo1() as sim, client(sim, link_timeout=0.5) as dog:
+        drive(dog, Command(0.4), 0.05)
+        real_send = dog._link.send
+        down_until = time.monotonic() + 0.15
+
+        def flaky_send(*args):
+            if time.monotonic() < down_until:
+                raise OSError(errno.ENETUNREACH, "Network is unreachable")
+            real_send(*args)
+
+        monkeypatch.setattr(dog._link, "send", flaky_send)
+        assert wait_for(lambda: "link_errors" in dog.state().fault_codes)
+        drive(dog, Command(0.4), 0.25)
+        assert dog.state().faults == ()
+        assert sim.velocity[0] == pytest.approx(0.4)
+    assert_stopped(sim)

@@ -194,3 +194,39 @@ def test_feedback_timeout_is_a_fault_that_stops_motion():
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command.zero())
         assert robot.state().feedback_age > 0.05
+
+
+class Flaky(FakeRobot):
+    """Sending fails with a transient error while ``down`` is set."""
+
+    down = False
+
+    def _transmit(self, command: Command) -> None:
+        if self.down:
+            raise BlockingIOError("no buffer space")
+        super()._transmit(command)
+
+    def _is_transient(self, error: Exception) -> bool:
+        return isinstance(error, BlockingIOError)
+
+
+def test_transient_link_errors_are_retried_and_reported():
+    with Flaky(link_timeout=0.3) as robot:
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+        robot.down = True
+        assert wait_for(lambda: "link_errors" in robot.state().fault_codes)
+        time.sleep(0.1)
+        robot.down = False
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().faults == ())
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+
+
+def test_persistent_link_errors_fail_the_sender():
+    robot = Flaky(link_timeout=0.1)
+    robot.connect()
+    robot.down = True
+    assert wait_for(lambda: "sender_failed" in robot.state().fault_codes)
+    with pytest.raises(PlatformError, match="no buffer space"):
+        robot.close()
