@@ -1,0 +1,117 @@
+"""``safety-filter verify``: check stop distances against ISO 13855 / ISO/TS 15066.
+
+Runs the analytic check and the closed-loop sweep (see :mod:`safety_filter.verify`), writes
+``results.csv``, ``summary.json`` and ``report.md`` (with plots) into ``--out`` and exits 0 when
+every case passes, 1 when any case violates (or could not be evaluated), 2 on a usage or input
+error. ``--json`` prints the summary on stdout and nothing else; progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from ..config import PROFILES
+from ..exceptions import ConfigError
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "verify",
+        help="verify stop distances against ISO 13855 / ISO/TS 15066 (exit 1 on a violation)",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument("--config", type=Path, help="filter settings TOML, optional [verify] table")
+    parser.add_argument("--robot", choices=sorted(PROFILES), help="robot profile (default: both)")
+    parser.add_argument(
+        "--standard",
+        choices=("iso13855", "iso15066"),
+        help="standard to check against (default iso15066, or the file's)",
+    )
+    parser.add_argument(
+        "--cases", type=_count, help="closed-loop cases per robot (default 100, --quick 6)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the closed-loop sweep")
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="local worker processes (default: the CPU count)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("verify-results"),
+        help="output folder (default ./verify-results)",
+    )
+    parser.add_argument("--resume", action="store_true", help="skip cases already in --out")
+    parser.add_argument("--json", action="store_true", help="print summary.json on stdout")
+    parser.add_argument("--quick", action="store_true", help="small sweep (smoke test, CI)")
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask distributed scheduler (extra 'distributed')",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..verify import Progress, SweepSettings, load_targets, run_campaign
+
+    if args.config is not None and not args.config.is_file():
+        raise ConfigError(f"--config {args.config}: no such file")
+    targets, iso = load_targets(args.config, args.robot, args.standard)
+    sweep = SweepSettings.quick() if args.quick else SweepSettings()
+    if args.cases is not None:
+        sweep = SweepSettings(**{**sweep.__dict__, "closed_loop": args.cases})
+    workers = args.workers or os.cpu_count() or 1
+    extra = {
+        "command": "safety-filter verify " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "",
+        "workers": 0 if args.scheduler else workers,
+        "scheduler": args.scheduler,
+        "closed_loop_cases_per_robot": sweep.closed_loop,
+        "quick": args.quick,
+    }
+    result = run_campaign(
+        targets,
+        iso,
+        args.out,
+        sweep=sweep,
+        seed=args.seed,
+        workers=workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=lambda total: Progress(total, stream=sys.stderr),
+        extra_settings=extra,
+    )
+    summary = result.summary
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        counts = summary["counts"]
+        verdict = "PASS" if result.passed else "FAIL"
+        print(
+            f"{verdict}: {counts['passed']} of {counts['cases']} cases pass, {counts['failed']} "
+            f"violate ({iso.standard}); report {summary['files']['report']}",
+            file=sys.stderr,
+        )
+        for case in summary["worst_cases"][:3]:
+            print(f"  worst: {case['case_id']} margin {case.get('margin')}", file=sys.stderr)
+    return 0 if result.passed else 1

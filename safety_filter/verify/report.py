@@ -1,0 +1,361 @@
+"""The campaign's verdict: ``summary.json`` content and a Markdown report with plots.
+
+Plots (matplotlib, Agg backend, the ``plot`` extra): the analytic margin against robot speed (one
+line per human speed, worst over approach angles) with the closed-loop worst margins beside it,
+and heat maps of the worst margin over approach angle and human speed.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import sys
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import MissingDependencyError
+
+REPORT_FILE = "report.md"
+SPEED_PLOT = "margin_vs_speed.png"
+HEATMAP_PLOT = "heatmap.png"
+
+#: Packages whose versions the report records.
+VERSIONED: tuple[str, ...] = (
+    "safety-filter",
+    "numpy",
+    "scipy",
+    "ruckig",
+    "qpsolvers",
+    "osqp",
+    "daqp",
+    "casadi",
+    "matplotlib",
+    "dask",
+    "distributed",
+)
+
+#: Parameters shown for the worst cases, per kind.
+CASE_FIELDS = {
+    "analytic": ("robot_speed", "human_speed", "human_closing_speed", "approach_angle_deg"),
+    "closed_loop": (
+        "cruise_speed",
+        "human_speed",
+        "approach_angle_deg",
+        "side",
+        "lateral_offset",
+        "reaction_time",
+        "position_noise",
+        "velocity_noise",
+        "dropout",
+        "index",
+        "seed",
+        "robot_speed",
+        "human_closing_speed",
+        "worst_time",
+        "min_separation",
+        "rest_separation",
+        "violation_ticks",
+    ),
+}
+WORST_LISTED = 10
+
+
+def versions() -> dict[str, str | None]:
+    """Installed versions of the packages that shape the results (None: not installed)."""
+    out: dict[str, str | None] = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for name in VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _failed(row: dict[str, Any]) -> bool:
+    return bool(row.get("applicable")) and not row.get("passed")
+
+
+def _brief(row: dict[str, Any]) -> dict[str, Any]:
+    keys = ("case_id", "kind", "robot", "standard", "margin", "required", "budget", "error")
+    out = {k: row.get(k) for k in keys if row.get(k) is not None}
+    out["parameters"] = {k: row.get(k) for k in CASE_FIELDS[row["kind"]] if row.get(k) is not None}
+    if row.get("terms"):
+        out["terms"] = row["terms"]
+    return out
+
+
+def _margin_key(row: dict[str, Any]) -> float:
+    margin = row.get("margin")
+    return -math.inf if row.get("error") else (math.inf if margin is None else margin)
+
+
+def summarize(
+    rows: Sequence[dict[str, Any]], settings: dict[str, Any], extra: dict[str, Any]
+) -> dict[str, Any]:
+    """The ``summary.json`` content: counts, worst margins, the worst and failing cases."""
+    groups: dict[str, dict[str, Any]] = {}
+    for row in rows:
+        key = f"{row['robot']}/{row['kind']}"
+        g = groups.setdefault(
+            key,
+            {
+                "cases": 0,
+                "passed": 0,
+                "failed": 0,
+                "not_applicable": 0,
+                "errors": 0,
+                "worst_margin": None,
+                "worst_case": None,
+            },
+        )
+        g["cases"] += 1
+        if row.get("error"):
+            g["errors"] += 1
+        if not row.get("applicable"):
+            g["not_applicable"] += 1
+        elif row.get("passed"):
+            g["passed"] += 1
+        else:
+            g["failed"] += 1
+        margin = row.get("margin")
+        if (
+            row.get("applicable")
+            and margin is not None
+            and (g["worst_margin"] is None or margin < g["worst_margin"])
+        ):
+            g["worst_margin"] = margin
+            g["worst_case"] = row["case_id"]
+    failing = sorted((r for r in rows if _failed(r)), key=_margin_key)
+    ranked = sorted((r for r in rows if r.get("applicable")), key=_margin_key)
+    counts = {
+        k: sum(g[k] for g in groups.values())
+        for k in ("cases", "passed", "failed", "not_applicable", "errors")
+    }
+    return {
+        "passed": counts["failed"] == 0 and counts["cases"] > 0,
+        "counts": counts,
+        "groups": groups,
+        "worst_cases": [_brief(r) for r in ranked[:WORST_LISTED]],
+        "failing_cases": [r["case_id"] for r in failing],
+        "settings": {**settings, **extra},
+        "versions": versions(),
+        "files": {"results": "results.csv", "settings": "settings.json"},
+        "margin_note": "margin [m] = filter budget (analytic) or true separation (closed loop, "
+        "worst tick) minus the ISO requirement, sensor origin to centroid; negative = violation",
+    }
+
+
+def _pyplot():
+    try:
+        import matplotlib
+    except ImportError as err:
+        raise MissingDependencyError("matplotlib", "plot", "the verification report") from err
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_speed(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    plt = _pyplot()
+    robots = sorted({r["robot"] for r in rows})
+    fig, axes = plt.subplots(1, len(robots), figsize=(6 * len(robots), 4.2), squeeze=False)
+    for ax, robot in zip(axes[0], robots, strict=True):
+        mine = [
+            r
+            for r in rows
+            if r["robot"] == robot and r.get("applicable") and r.get("margin") is not None
+        ]
+        analytic = [r for r in mine if r["kind"] == "analytic"]
+        head_on = [r for r in analytic if r["approach_angle_deg"] == 0.0]
+        for v in sorted({r["human_speed"] for r in head_on}):
+            points = sorted(
+                (r["robot_speed"], r["margin"]) for r in head_on if r["human_speed"] == v
+            )
+            ax.plot(*zip(*points, strict=True), marker=".", label=f"head-on, person {v:.2f} m/s")
+        speeds = sorted({r["robot_speed"] for r in analytic})
+        if speeds:
+            worst = [min(r["margin"] for r in analytic if r["robot_speed"] == c) for c in speeds]
+            ax.plot(speeds, worst, "k--", label="worst over all angles and human speeds")
+        loop = [r for r in mine if r["kind"] == "closed_loop"]
+        if loop:
+            ax.scatter(
+                [r["cruise_speed"] for r in loop],
+                [r["margin"] for r in loop],
+                s=14,
+                c=["tab:red" if not r["passed"] else "k" for r in loop],
+                label="closed loop (worst tick)",
+                zorder=3,
+            )
+        ax.axhline(0.0, color="r", lw=1)
+        ax.set_xlabel("robot speed towards the person (closed loop: cruise) [m/s]")
+        ax.set_ylabel("margin to the ISO requirement [m]")
+        ax.set_title(f"{robot}: margin against robot speed")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _heat(rows: Sequence[dict[str, Any]], bins_a: np.ndarray, bins_v: np.ndarray) -> np.ndarray:
+    grid = np.full((len(bins_v) - 1, len(bins_a) - 1), np.nan)
+    for r in rows:
+        i = int(
+            np.clip(np.searchsorted(bins_v, r["human_speed"], side="right") - 1, 0, len(bins_v) - 2)
+        )
+        j = int(
+            np.clip(
+                np.searchsorted(bins_a, r["approach_angle_deg"], side="right") - 1,
+                0,
+                len(bins_a) - 2,
+            )
+        )
+        grid[i, j] = r["margin"] if np.isnan(grid[i, j]) else min(grid[i, j], r["margin"])
+    return grid
+
+
+def _edges(values: Sequence[float], low: float, high: float, count: int) -> np.ndarray:
+    points = np.unique(np.round(values, 6))
+    if 1 < len(points) <= 12:
+        mids = (points[1:] + points[:-1]) / 2
+        return np.concatenate(
+            [[points[0] - (mids[0] - points[0])], mids, [points[-1] + (points[-1] - mids[-1])]]
+        )
+    return np.linspace(low, high, count + 1)
+
+
+def _plot_heatmap(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    plt = _pyplot()
+    panels = []
+    for robot in sorted({r["robot"] for r in rows}):
+        for kind in ("analytic", "closed_loop"):
+            mine = [
+                r
+                for r in rows
+                if r["robot"] == robot
+                and r["kind"] == kind
+                and r.get("applicable")
+                and r.get("margin") is not None
+            ]
+            if mine:
+                panels.append((robot, kind, mine))
+    if not panels:
+        return
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.8 * len(panels), 4), squeeze=False)
+    limit = max(max(abs(r["margin"]) for r in p[2]) for p in panels) or 1.0
+    for ax, (robot, kind, mine) in zip(axes[0], panels, strict=True):
+        bins_a = _edges([r["approach_angle_deg"] for r in mine], 0, 180, 6)
+        bins_v = _edges([r["human_speed"] for r in mine], 0, max(r["human_speed"] for r in mine), 5)
+        grid = _heat(mine, bins_a, bins_v)
+        mesh = ax.pcolormesh(bins_a, bins_v, grid, cmap="RdYlGn", vmin=-limit, vmax=limit)
+        ax.set_xlabel("approach angle [deg] (0 head-on, 180 same way)")
+        ax.set_ylabel("human speed [m/s]")
+        ax.set_title(f"{robot}, {kind.replace('_', ' ')}: worst margin [m]", fontsize=9)
+        fig.colorbar(mesh, ax=ax)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return "" if value is None else str(value)
+
+
+def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_dir: Path) -> Path:
+    """Write ``report.md`` and its plots into ``out_dir``; returns the report's path."""
+    _plot_speed(rows, out_dir / SPEED_PLOT)
+    _plot_heatmap(rows, out_dir / HEATMAP_PLOT)
+    settings = summary["settings"]
+    counts = summary["counts"]
+    verdict = "PASS" if summary["passed"] else "FAIL"
+    lines = [
+        "# Stop-distance verification",
+        "",
+        f"**Verdict: {verdict}** - {counts['passed']} of {counts['cases']} cases pass, "
+        f"{counts['failed']} violate, {counts['not_applicable']} not applicable, "
+        f"{counts['errors']} errors. Standard: {settings['iso']['standard']}.",
+        "",
+        "Margin = distance the filter keeps (analytic: its budget; closed loop: the true "
+        "separation, worst tick) minus the distance the standard requires, in metres, "
+        "sensor origin to the person's centroid. Negative is a violation.",
+        "",
+        "## Results by robot and kind",
+        "",
+        "| robot / kind | cases | pass | violate | n/a | errors | worst margin [m] | worst case |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for key, g in summary["groups"].items():
+        lines.append(
+            f"| {key} | {g['cases']} | {g['passed']} | {g['failed']} | {g['not_applicable']} | "
+            f"{g['errors']} | {_fmt(g['worst_margin'])} | {g['worst_case'] or ''} |"
+        )
+    lines += ["", "## Worst cases", ""]
+    for case in summary["worst_cases"]:
+        params = ", ".join(f"{k}={_fmt(v)}" for k, v in case["parameters"].items())
+        lines.append(f"- `{case['case_id']}` margin {_fmt(case.get('margin'))} m: {params}")
+        if case.get("error"):
+            lines.append(f"  - error: {case['error']}")
+        if case.get("terms"):
+            terms = ", ".join(f"{k} {_fmt(v)}" for k, v in case["terms"].items())
+            lines.append(f"  - terms [m, s]: {terms}")
+    if summary["failing_cases"]:
+        shown = summary["failing_cases"][:50]
+        lines += [
+            "",
+            f"## Failing cases ({len(summary['failing_cases'])})",
+            "",
+            ", ".join(f"`{c}`" for c in shown)
+            + (" ..." if len(summary["failing_cases"]) > len(shown) else ""),
+        ]
+    lines += [
+        "",
+        "## Plots",
+        "",
+        f"![margin against robot speed]({SPEED_PLOT})",
+        "",
+        f"![worst margin over approach angle and human speed]({HEATMAP_PLOT})",
+        "",
+        "## Settings",
+        "",
+        "ISO terms declared:",
+        "",
+        *[f"- {k}: {_fmt(v)}" for k, v in settings["iso"].items()],
+        "",
+        "Real robots judged (plant):",
+        "",
+        *[
+            f"- {robot}: " + ", ".join(f"{k} {_fmt(v)}" for k, v in plant.items())
+            for robot, plant in settings["plants"].items()
+        ],
+        "",
+        "Sweep: "
+        + ", ".join(f"{k} {_fmt(v)}" for k, v in settings["sweep"].items())
+        + f"; seed {settings['seed']}.",
+        "",
+    ]
+    for key in sorted(set(settings) - {"configs", "plants", "iso", "sweep", "seed"}):
+        lines.append(f"- {key}: {_fmt(settings[key])}")
+    for robot, text in settings["configs"].items():
+        lines += [
+            "",
+            f"Filter configuration `{robot}` (TOML):",
+            "",
+            "```toml",
+            text.rstrip(),
+            "```",
+        ]
+    lines += ["", "## Package versions", "", "| package | version |", "|---|---|"]
+    lines += [f"| {k} | {v or 'not installed'} |" for k, v in summary["versions"].items()]
+    path = out_dir / REPORT_FILE
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+__all__ = ["REPORT_FILE", "summarize", "versions", "write_report"]

@@ -1,0 +1,167 @@
+"""Run a campaign's cases: in this process, on a local process pool, or on Dask distributed.
+
+Cases travel in chunks (many cheap analytic cases per task, one closed-loop case per task); each
+finished chunk's rows go straight to ``on_rows`` (the results file), in completion order.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from multiprocessing import get_context
+from typing import IO, Any
+
+from ..exceptions import MissingDependencyError
+from .cases import Case
+
+Row = dict[str, Any]
+Evaluate = Callable[[Sequence[Case], Any], list[Row]]
+
+
+def chunks(cases: Sequence[Case], analytic_chunk: int = 64) -> list[list[Case]]:
+    """Cases grouped into tasks: ``analytic_chunk`` analytic cases, or one closed-loop case."""
+    out: list[list[Case]] = []
+    batch: list[Case] = []
+    for case in cases:
+        if case.kind != "analytic":
+            out.append([case])
+            continue
+        batch.append(case)
+        if len(batch) == analytic_chunk:
+            out.append(batch)
+            batch = []
+    if batch:
+        out.append(batch)
+    return out
+
+
+class Progress:
+    """A one-line progress bar on ``stream`` (stderr): cases done, violations, elapsed, ETA.
+
+    On a terminal it redraws in place; otherwise it prints a line about every 10 %.
+    """
+
+    def __init__(self, total: int, *, stream: IO[str] | None = None, label: str = "verify") -> None:
+        self.total = max(total, 0)
+        self.done = 0
+        self.failed = 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.label = label
+        self.start = time.monotonic()
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_decile = -1
+
+    def update(self, rows: Sequence[Row]) -> None:
+        """Count ``rows`` as finished and redraw."""
+        self.done += len(rows)
+        self.failed += sum(1 for row in rows if row.get("applicable") and not row.get("passed"))
+        decile = math.floor(10 * self.done / self.total) if self.total else 10
+        if self._tty or decile != self._last_decile:
+            self._last_decile = decile
+            self._draw()
+
+    def _draw(self) -> None:
+        width = 30
+        frac = self.done / self.total if self.total else 1.0
+        elapsed = time.monotonic() - self.start
+        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+        bar = "#" * round(width * frac) + "." * (width - round(width * frac))
+        text = (
+            f"{self.label} [{bar}] {self.done}/{self.total} cases, {self.failed} failing, "
+            f"{elapsed:5.1f} s elapsed, ETA {eta:5.1f} s"
+        )
+        end = "" if self._tty else "\n"
+        self.stream.write(("\r" if self._tty else "") + text + end)
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self._tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _serial(tasks: list[list[Case]], evaluate: Evaluate, context: Any) -> Iterator[list[Row]]:
+    for task in tasks:
+        yield evaluate(task, context)
+
+
+def _local_pool(
+    tasks: list[list[Case]], evaluate: Evaluate, context: Any, workers: int
+) -> Iterator[list[Row]]:
+    # "spawn": workers start clean (no forked solver or thread state), the same on every OS.
+    executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    try:
+        pending: set[Future] = set()
+        queue = iter(tasks)
+        # Keep a bounded number of tasks in flight so an interrupt leaves little queued work.
+        for task in queue:
+            pending.add(executor.submit(evaluate, task, context))
+            if len(pending) >= 2 * workers:
+                break
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+                task = next(queue, None)
+                if task is not None:
+                    pending.add(executor.submit(evaluate, task, context))
+    finally:
+        executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(
+    tasks: list[list[Case]], evaluate: Evaluate, context: Any, scheduler: Any
+) -> Iterator[list[Row]]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as err:
+        raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
+    owns_client = not isinstance(scheduler, Client)
+    client = Client(scheduler, timeout="10s") if owns_client else scheduler
+    try:
+        shared = client.scatter(context, broadcast=True)
+        futures = [client.submit(evaluate, task, shared, pure=False) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            client.cancel(futures)
+    finally:
+        if owns_client:
+            client.close()
+
+
+def run_tasks(
+    tasks: list[list[Case]],
+    evaluate: Evaluate,
+    context: Any,
+    *,
+    workers: int = 1,
+    scheduler: Any = None,
+    on_rows: Callable[[list[Row]], None],
+) -> None:
+    """Evaluate every task and hand each finished task's rows to ``on_rows`` at once.
+
+    Args:
+        tasks: chunks of cases (see :func:`chunks`).
+        evaluate: picklable ``(cases, context) -> rows`` (a module-level function).
+        context: what every evaluation needs (picklable), sent once to each worker.
+        workers: local processes; 1 runs in this process.
+        scheduler: a Dask scheduler address (``"tcp://host:8786"``) or a ``distributed.Client``;
+            when given, ``workers`` is ignored.
+    """
+    if scheduler is not None:
+        results = _dask(tasks, evaluate, context, scheduler)
+    elif workers <= 1 or len(tasks) <= 1:
+        results = _serial(tasks, evaluate, context)
+    else:
+        results = _local_pool(tasks, evaluate, context, workers)
+    for rows in results:
+        on_rows(rows)
+
+
+__all__ = ["Progress", "chunks", "run_tasks"]
