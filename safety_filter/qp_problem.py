@@ -23,8 +23,9 @@ class QPProblem:
     """One QP. Shapes: P (n, n) symmetric PSD, q (n,), G (m, n), h (m,), lb and ub (n,).
 
     ``hard_rows`` is a boolean mask (m,) of the safety rows (separation, braking) whose
-    violation a benchmark reports separately; ``meta`` holds free-form labels (scenario, tick,
-    number of people).
+    violation a benchmark reports separately; ``pattern`` an optional boolean mask (m, n) of the
+    entries of G that may be non-zero in any tick (sparse backends set up their structure from
+    it; None: every entry); ``meta`` holds free-form labels (scenario, tick, number of people).
     """
 
     P: NDArray[np.float64]
@@ -35,6 +36,7 @@ class QPProblem:
     ub: NDArray[np.float64]
     hard_rows: NDArray[np.bool_] | None = None
     meta: dict = field(default_factory=dict)
+    pattern: NDArray[np.bool_] | None = None
 
     @property
     def n(self) -> int:
@@ -67,6 +69,8 @@ def save_problems(path: str | Path, problems: Sequence[QPProblem]) -> None:
             arrays[f"{i}/{name}"] = getattr(problem, name)
         hard = problem.hard_rows if problem.hard_rows is not None else np.zeros(problem.m, bool)
         arrays[f"{i}/hard_rows"] = hard
+        if problem.pattern is not None:
+            arrays[f"{i}/pattern"] = problem.pattern
         arrays[f"{i}/meta"] = np.array(repr(problem.meta))
     np.savez_compressed(path, **arrays)
 
@@ -82,8 +86,7 @@ def load_problems(path: str | Path) -> list[QPProblem]:
                 *(data[f"{i}/{name}"] for name in ("P", "q", "G", "h", "lb", "ub")),
                 hard_rows=data[f"{i}/hard_rows"],
                 meta=ast.literal_eval(str(data[f"{i}/meta"])),
+                pattern=data[f"{i}/pattern"] if f"{i}/pattern" in data else None,
             )
             for i in range(count)
         ]
-
-

@@ -69,7 +69,8 @@ def stopping_distance(
     _check_limits(decel, jerk, reaction_time)
     speeds = np.asarray(speed, dtype=float)
     flat = [
-        v * reaction_time + stop_trajectory(v, decel=decel, jerk=jerk, accel=accel).at_time(1e9)[0][0]
+        v * reaction_time
+        + stop_trajectory(v, decel=decel, jerk=jerk, accel=accel).at_time(1e9)[0][0]
         for v in speeds.ravel()
     ]
     out = np.asarray(flat, dtype=float).reshape(speeds.shape)
@@ -107,3 +108,48 @@ def max_approach_speed(
     s = np.maximum(margin, 0.0)
     boosted = decel * (np.sqrt(lead**2 + 2.0 * s / decel) - lead)
     return np.maximum(boosted - ramp**2 / (2 * jerk), 0.0)
+
+
+def oblique_approach_speed(
+    margin: ArrayLike,
+    speed_bound: float,
+    *,
+    decel: float,
+    jerk: float,
+    reaction_time: float = 0.0,
+    accel: float = 0.0,
+):
+    """Largest approach speed [m/s] towards an obstacle for a robot slower than ``speed_bound``.
+
+    A robot moving at speed v at an angle to the obstacle direction (approach component
+    c = v cos(beta)) that brakes along its path travels ``cos(beta) * stopping_distance_bound(v)``
+    towards the obstacle, which exceeds the head-on bound of c when beta != 0 (braking takes the
+    time of the full speed v, not of c). With v' = v + max(a0, 0)^2/(2 j_b) and
+    T' = t_r + max(a0, 0)/j_b + a_b/(2 j_b) the travel is at most c' (T' + v'/(2 a_b)); requiring it
+    to fit in the margin s [m] for every v <= V gives
+
+        c <= s / (T' + (max(V, c_max(s)) + a0^2/(2 j_b)) / (2 a_b)) - a0^2/(2 j_b)
+
+    (with V <= c_max(s) no speed the robot may have can overrun, and the bound equals c_max(s)).
+    It equals :func:`max_approach_speed` for a head-on approach at V = c_max(s). Vectorised over
+    ``margin``; floored at 0 (with no margin left the robot may only stand or move away).
+    """
+    ramp = max(accel, 0.0)
+    boost = ramp**2 / (2 * jerk)
+    lead = reaction_time + ramp / jerk + decel / (2 * jerk)
+    s = np.maximum(margin, 0.0)
+    head_on = max_approach_speed(
+        s, decel=decel, jerk=jerk, reaction_time=reaction_time, accel=accel
+    )
+    speed = np.maximum(speed_bound, head_on)
+    return np.maximum(s / (lead + (speed + boost) / (2 * decel)) - boost, 0.0)
+
+
+def rotation_during_stop(
+    yaw_rate: float, *, decel: float, jerk: float, reaction_time: float
+) -> float:
+    """Largest heading change [rad] while a robot turning at ``yaw_rate`` [rad/s] reacts and stops
+    its rotation at the emergency limits ``decel`` [rad/s^2], ``jerk`` [rad/s^3]."""
+    return float(
+        stopping_distance_bound(abs(yaw_rate), decel=decel, jerk=jerk, reaction_time=reaction_time)
+    )

@@ -1,0 +1,435 @@
+"""Validated settings: robot profiles (Scout Mini, Go1) and the filter configuration, with TOML I/O.
+
+Every field has SI units. Unknown keys are rejected with :class:`ConfigError`. The preset values
+and where they come from are documented on :data:`PROFILES`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Literal
+
+from .exceptions import ConfigError
+from .proxemics.params import PAPER_ROBOT_SIZE, ProxemicParams
+
+Kinematics = Literal["unicycle", "holonomic"]
+
+#: Command axes of each kinematic model, in the order of the QP's decision variables.
+AXES: dict[str, tuple[str, ...]] = {"unicycle": ("vx", "wz"), "holonomic": ("vx", "vy", "wz")}
+
+
+def _check_vector(owner: str, name: str, value: Any, size: int, *, positive: bool) -> tuple:
+    try:
+        items = tuple(float(v) for v in value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{owner}.{name}: expected {size} numbers, got {value!r}") from err
+    if len(items) != size:
+        raise ConfigError(f"{owner}.{name}: expected {size} numbers, got {len(items)}")
+    for item in items:
+        if not math.isfinite(item) or (positive and item <= 0):
+            raise ConfigError(
+                f"{owner}.{name}: values must be finite{' and > 0' if positive else ''}"
+            )
+    return items
+
+
+def _check_number(owner: str, name: str, value: Any, *, low: float = 0.0, strict: bool = True):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{owner}.{name}: expected a number, got {value!r}")
+    bad = value <= low if strict else value < low
+    if not math.isfinite(value) or bad:
+        raise ConfigError(f"{owner}.{name}: must be finite and {'>' if strict else '>='} {low}")
+    return float(value)
+
+
+def _reject_unknown(cls: type, data: dict) -> None:
+    known = {item.name for item in fields(cls)}
+    unknown = set(data) - known
+    if unknown:
+        raise ConfigError(f"unknown {cls.__name__} settings: {sorted(unknown)}")
+
+
+def _load_toml(path: str | Path) -> dict:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        with open(path, "rb") as handle:
+            return tomllib.load(handle)
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"cannot read {path}: {err}") from err
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ConfigError(f"cannot write {value!r} to TOML")
+
+
+def _toml_table(name: str, data: dict) -> str:
+    lines = [f"[{name}]"] if name else []
+    lines += [f"{key} = {_toml_value(value)}" for key, value in data.items() if value is not None]
+    return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """A robot's kinematics and limits. Per-axis tuples follow :data:`AXES` of the kinematics.
+
+    Attributes:
+        name: label.
+        kinematics: "unicycle" (commands (v, w)) or "holonomic" (commands (vx, vy, w)).
+        max_velocity: largest command per axis [m/s, (m/s,) rad/s].
+        min_velocity: smallest command per axis (negative: reverse) [m/s, (m/s,) rad/s].
+        max_acceleration: normal acceleration limit per axis [m/s^2, rad/s^2] (smoothing, plan).
+        max_jerk: normal jerk limit per axis [m/s^3, rad/s^3].
+        emergency_deceleration: deceleration of the emergency stop per axis [m/s^2, rad/s^2];
+            the braking constraint assumes exactly these (and the emergency jerk).
+        emergency_jerk: jerk of the emergency stop per axis [m/s^3, rad/s^3].
+        footprint: body (length, width) [m], a rectangle aligned with the body x axis.
+        reference_offset: how far the reference point (the position RobotState reports, the
+            sensor origin) lies ahead of the footprint's centre [m].
+        robot_size: sensor origin to the leading edge [m] (the paper's term of Eq. 1).
+        t1: system reaction time [s] (paper 0.15): time from a measurement to the robot
+            reacting, at least one control period plus the platform's latency.
+        t2: time for the robot to stop [s] (paper 1.0), used in the human term of Eq. 1.
+        turn_rotation_limit: largest heading change [rad] the robot may make while stopping
+            near people; it bounds the yaw rate there (see ``near_yaw_rate``).
+    """
+
+    name: str
+    kinematics: Kinematics
+    max_velocity: tuple[float, ...]
+    min_velocity: tuple[float, ...]
+    max_acceleration: tuple[float, ...]
+    max_jerk: tuple[float, ...]
+    emergency_deceleration: tuple[float, ...]
+    emergency_jerk: tuple[float, ...]
+    footprint: tuple[float, float]
+    reference_offset: float
+    robot_size: float
+    t1: float = 0.15
+    t2: float = 1.0
+    turn_rotation_limit: float = math.pi / 4
+
+    def __post_init__(self) -> None:
+        owner = "RobotProfile"
+        if self.kinematics not in AXES:
+            raise ConfigError(f"{owner}.kinematics: expected one of {sorted(AXES)}")
+        size = len(AXES[self.kinematics])
+        set_ = object.__setattr__
+        for name in ("max_velocity", "max_acceleration", "max_jerk"):
+            set_(self, name, _check_vector(owner, name, getattr(self, name), size, positive=True))
+        for name in ("emergency_deceleration", "emergency_jerk"):
+            set_(self, name, _check_vector(owner, name, getattr(self, name), size, positive=True))
+        set_(
+            self,
+            "min_velocity",
+            _check_vector(owner, "min_velocity", self.min_velocity, size, positive=False),
+        )
+        if any(lo > 0 for lo in self.min_velocity):
+            raise ConfigError(
+                f"{owner}.min_velocity: must be <= 0 (standing still is always allowed)"
+            )
+        set_(self, "footprint", _check_vector(owner, "footprint", self.footprint, 2, positive=True))
+        set_(
+            self,
+            "reference_offset",
+            _check_number(owner, "reference_offset", self.reference_offset, low=-math.inf),
+        )
+        for name in ("robot_size", "t1", "t2"):
+            set_(
+                self,
+                name,
+                _check_number(owner, name, getattr(self, name), low=0.0, strict=name == "t1"),
+            )
+        limit = _check_number(owner, "turn_rotation_limit", self.turn_rotation_limit)
+        if limit >= math.pi / 2:
+            raise ConfigError(f"{owner}.turn_rotation_limit: must lie in (0, pi/2) [rad]")
+        set_(self, "turn_rotation_limit", limit)
+        for normal, emergency, label in (
+            (self.max_acceleration, self.emergency_deceleration, "acceleration"),
+            (self.max_jerk, self.emergency_jerk, "jerk"),
+        ):
+            if any(n > e for n, e in zip(normal, emergency, strict=True)):
+                raise ConfigError(
+                    f"{owner}: the normal {label} limit exceeds the emergency one on some axis; "
+                    "the emergency stop must be at least as strong as normal driving"
+                )
+
+    # --- derived quantities (SI) -------------------------------------------------------------
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """Command axes, e.g. ("vx", "wz")."""
+        return AXES[self.kinematics]
+
+    @property
+    def nu(self) -> int:
+        """Number of command axes."""
+        return len(self.axes)
+
+    @property
+    def translational_axes(self) -> tuple[int, ...]:
+        """Indices of the translational axes."""
+        return (0,) if self.kinematics == "unicycle" else (0, 1)
+
+    @cached_property
+    def brake_deceleration(self) -> float:
+        """Translational emergency deceleration the braking bound uses [m/s^2] (weakest axis)."""
+        return min(self.emergency_deceleration[i] for i in self.translational_axes)
+
+    @cached_property
+    def brake_jerk(self) -> float:
+        """Translational emergency jerk the braking bound uses [m/s^3] (weakest axis)."""
+        return min(self.emergency_jerk[i] for i in self.translational_axes)
+
+    @cached_property
+    def max_speed(self) -> float:
+        """Largest translational speed [m/s]."""
+        return math.hypot(
+            *(max(self.max_velocity[i], -self.min_velocity[i]) for i in self.translational_axes)
+        )
+
+    @cached_property
+    def footprint_corners(self) -> tuple[tuple[float, float], ...]:
+        """The footprint's corners relative to the reference point, body frame [m]."""
+        half_l, half_w = self.footprint[0] / 2, self.footprint[1] / 2
+        back = -self.reference_offset
+        return tuple((back + sx * half_l, sy * half_w) for sx in (1, -1) for sy in (1, -1))
+
+    @cached_property
+    def near_yaw_rate(self) -> float:
+        """Largest yaw rate near people [rad/s]: its emergency stop turns at most
+        ``turn_rotation_limit`` (reaction time included)."""
+        from .stopping import max_approach_speed
+
+        yaw = self.nu - 1
+        rate = max_approach_speed(
+            self.turn_rotation_limit,
+            decel=self.emergency_deceleration[yaw],
+            jerk=self.emergency_jerk[yaw],
+            reaction_time=self.t1,
+        )
+        return float(min(rate, self.max_velocity[yaw], -self.min_velocity[yaw]))
+
+    # --- I/O ---------------------------------------------------------------------------------
+    @classmethod
+    def preset(cls, name: str) -> RobotProfile:
+        """The preset profile ``name`` ("scout_mini" or "go1")."""
+        if name not in PROFILES:
+            raise ConfigError(f"unknown robot {name!r}; expected one of {sorted(PROFILES)}")
+        return PROFILES[name]
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RobotProfile:
+        """A profile from a mapping; ``base = "<preset>"`` starts from a preset."""
+        data = dict(data)
+        base = data.pop("base", None)
+        _reject_unknown(cls, data)
+        if base is not None:
+            return replace(cls.preset(base), **data)
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise ConfigError(f"RobotProfile: {err}") from err
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> RobotProfile:
+        """Read a profile from a TOML file (top-level keys or a [robot] table)."""
+        data = _load_toml(path)
+        return cls.from_dict(data.get("robot", data))
+
+    def to_dict(self) -> dict:
+        """The profile as a plain mapping (tuples as lists)."""
+        return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(self).items()}
+
+
+#: Preset profiles. Sources: robot_size, t1, t2 from the paper (Spurny et al. 2025, Eq. 1 and
+#: section 4); hardware speed ranges from PROTOCOLS.md (Scout Mini ugv_sdk: 3.0 m/s, 2.52 rad/s;
+#: Go1 trot gait: vx -1.1..1.5, vy +-1.0, yaw +-4.0), here reduced to deployment limits; body
+#: sizes from the manufacturers' data sheets (Scout Mini 612 x 580 mm, Go1 645 x 280 mm).
+#: Accelerations, jerks and emergency limits are conservative engineering values (wheel-ground
+#: friction ~0.5 g allows ~5 m/s^2; quadruped trot braking ~3 m/s^2): replace them with the values
+#: measured on the deployed robot.
+PROFILES: dict[str, RobotProfile] = {
+    "scout_mini": RobotProfile(
+        name="scout_mini",
+        kinematics="unicycle",
+        max_velocity=(1.5, 2.0),
+        min_velocity=(-1.0, -2.0),
+        max_acceleration=(1.0, 2.0),
+        max_jerk=(4.0, 8.0),
+        emergency_deceleration=(2.5, 5.0),
+        emergency_jerk=(15.0, 30.0),
+        footprint=(0.612, 0.580),
+        reference_offset=0.306 - PAPER_ROBOT_SIZE["scout_mini"],
+        robot_size=PAPER_ROBOT_SIZE["scout_mini"],
+    ),
+    "go1": RobotProfile(
+        name="go1",
+        kinematics="holonomic",
+        max_velocity=(1.5, 0.6, 2.0),
+        min_velocity=(-1.0, -0.6, -2.0),
+        max_acceleration=(1.5, 1.0, 3.0),
+        max_jerk=(6.0, 4.0, 12.0),
+        emergency_deceleration=(3.0, 2.0, 6.0),
+        emergency_jerk=(20.0, 15.0, 40.0),
+        footprint=(0.645, 0.280),
+        reference_offset=0.3225 - PAPER_ROBOT_SIZE["go1"],
+        robot_size=PAPER_ROBOT_SIZE["go1"],
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Cost weights of the QP (dimensionless multipliers of squared SI quantities).
+
+    The defaults make turning and sideways deviations cost more than forward-speed deviations,
+    so the filter slows down rather than swerves.
+
+    Attributes:
+        track_speed: forward speed tracking [1/(m/s)^2].
+        track_lateral: sideways speed tracking (holonomic) [1/(m/s)^2].
+        track_turn: yaw-rate tracking [1/(rad/s)^2].
+        smooth_speed: change of the translational commands between plan steps [1/(m/s)^2].
+        smooth_turn: change of the yaw-rate command between plan steps [1/(rad/s)^2].
+        speed_cap: L1 penalty on the speed-cap slack [1/(m/s)] (well above tracking).
+        comfort: L1 penalty on the comfort-zone slack [1/m].
+        slack_quadratic: small quadratic penalty on every slack (keeps the Hessian definite).
+    """
+
+    track_speed: float = 1.0
+    track_lateral: float = 3.0
+    track_turn: float = 1.0
+    smooth_speed: float = 0.2
+    smooth_turn: float = 0.05
+    speed_cap: float = 20.0
+    comfort: float = 0.5
+    slack_quadratic: float = 0.1
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            value = _check_number("Weights", item.name, getattr(self, item.name), strict=False)
+            object.__setattr__(self, item.name, value)
+        if min(self.track_speed, self.track_lateral, self.track_turn, self.slack_quadratic) <= 0:
+            raise ConfigError("Weights: tracking and slack_quadratic weights must be > 0")
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """Settings of :class:`~safety_filter.filter.SafetyFilter`.
+
+    Attributes:
+        robot: preset name ("scout_mini", "go1") or a :class:`RobotProfile`.
+        dt: control period [s].
+        horizon: number of plan steps N.
+        max_people: number of people K considered (nearest first).
+        solver: backend name (see :func:`safety_filter.solvers.available_solvers`).
+        proxemics: proxemic model settings; None = the paper preset for the robot.
+        weights: cost weights.
+        time_limit: largest solve time per tick [s]; a later answer is discarded (stop).
+        personalization: optional file of rubber-sheet coefficient rows for the engaged person.
+    """
+
+    robot: str | RobotProfile = "scout_mini"
+    dt: float = 0.05
+    horizon: int = 20
+    max_people: int = 20
+    solver: str = "daqp"
+    proxemics: ProxemicParams | None = None
+    weights: Weights = field(default_factory=Weights)
+    time_limit: float = 0.02
+    personalization: str | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if isinstance(self.robot, str):
+            set_(self, "robot", RobotProfile.preset(self.robot))
+        elif not isinstance(self.robot, RobotProfile):
+            raise ConfigError(
+                f"FilterConfig.robot: expected a preset name or RobotProfile, got {self.robot!r}"
+            )
+        set_(self, "dt", _check_number("FilterConfig", "dt", self.dt))
+        for name, low, high in (("horizon", 1, 200), ("max_people", 1, 500)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"FilterConfig.{name}: expected an integer in [{low}, {high}]")
+        if not isinstance(self.solver, str):
+            raise ConfigError(f"FilterConfig.solver: expected a backend name, got {self.solver!r}")
+        set_(self, "time_limit", _check_number("FilterConfig", "time_limit", self.time_limit))
+        if self.proxemics is None:
+            set_(self, "proxemics", self._default_proxemics(self.robot))
+        elif isinstance(self.proxemics, dict):
+            set_(self, "proxemics", ProxemicParams().with_(**self.proxemics))
+        elif not isinstance(self.proxemics, ProxemicParams):
+            raise ConfigError("FilterConfig.proxemics: expected ProxemicParams")
+        if isinstance(self.weights, dict):
+            _reject_unknown(Weights, self.weights)
+            set_(self, "weights", Weights(**self.weights))
+        elif not isinstance(self.weights, Weights):
+            raise ConfigError("FilterConfig.weights: expected Weights")
+        if self.personalization is not None and not isinstance(self.personalization, str):
+            raise ConfigError("FilterConfig.personalization: expected a file path")
+        if self.robot.t1 < self.dt:
+            raise ConfigError("RobotProfile.t1 must be at least one control period dt")
+
+    @staticmethod
+    def _default_proxemics(profile: RobotProfile) -> ProxemicParams:
+        return ProxemicParams(robot_size=profile.robot_size, t1=profile.t1, t2=profile.t2)
+
+    @property
+    def profile(self) -> RobotProfile:
+        """The robot profile."""
+        return self.robot  # type: ignore[return-value]
+
+    @classmethod
+    def from_dict(cls, data: dict) -> FilterConfig:
+        """A configuration from a mapping (as TOML gives it); unknown keys raise ConfigError."""
+        data = dict(data)
+        _reject_unknown(cls, data)
+        robot = data.get("robot", "scout_mini")
+        if isinstance(robot, dict):
+            data["robot"] = RobotProfile.from_dict(robot)
+        if isinstance(data.get("weights"), dict):
+            _reject_unknown(Weights, data["weights"])
+            data["weights"] = Weights(**data["weights"])
+        if isinstance(data.get("proxemics"), dict):
+            data["proxemics"] = ProxemicParams().with_(**data["proxemics"])
+        return cls(**data)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> FilterConfig:
+        """Read a configuration written by :meth:`to_toml` (or by hand)."""
+        return cls.from_dict(_load_toml(path))
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The configuration as TOML text; written to ``path`` when given."""
+        top = {
+            "dt": self.dt,
+            "horizon": self.horizon,
+            "max_people": self.max_people,
+            "solver": self.solver,
+            "time_limit": self.time_limit,
+            "personalization": self.personalization,
+        }
+        text = _toml_table("", top)
+        text += "\n" + _toml_table("robot", self.profile.to_dict())
+        text += "\n" + _toml_table("weights", asdict(self.weights))
+        text += "\n" + _toml_table("proxemics", asdict(self.proxemics))
+        if path is not None:
+            Path(path).write_text(text, encoding="utf-8")
+        return text
+
+
+__all__ = ["AXES", "PROFILES", "FilterConfig", "RobotProfile", "Weights"]

@@ -1,0 +1,98 @@
+"""Robot limits: velocity bounds, acceleration between plan steps, and u_0's bounds near people.
+
+- Bounds (lb <= x <= ub): every u_k within the profile's velocity range; slacks >= 0. Near people
+  u_0's yaw rate is bounded by ``yaw_bound`` (the braking rows assume it) and its translational
+  speed by ``speed_bound`` V (the oblique braking bound assumes |v_0| <= V): a box for the
+  unicycle, an inscribed octagon (rows here) for the holonomic robot.
+- Rows: |u_k - u_{k-1}| <= a_max dt per axis for k = 1..N-1 (the plan is drivable). u_0 itself is
+  not rate-limited here: the ruckig smoothing shapes it, and the braking rows use the executed
+  command's acceleration.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .base import FILLER, ConstraintPart, Layout, TickData
+
+OCTAGON = 8
+
+
+def fill_bounds(
+    layout: Layout, data: TickData, lb: NDArray[np.float64], ub: NDArray[np.float64]
+) -> None:
+    """Write the variable bounds of this tick into ``lb``, ``ub`` (n,)."""
+    profile = data.profile
+    n_cmd, nu = layout.n_commands, layout.nu
+    lb[:n_cmd] = np.tile(profile.min_velocity, layout.horizon)
+    ub[:n_cmd] = np.tile(profile.max_velocity, layout.horizon)
+    lb[n_cmd:] = 0.0
+    ub[n_cmd:] = FILLER
+    yaw = nu - 1
+    lb[yaw] = max(lb[yaw], -data.yaw_bound)
+    ub[yaw] = min(ub[yaw], data.yaw_bound)
+    if nu == 2:
+        lb[0] = max(lb[0], -data.speed_bound)
+        ub[0] = min(ub[0], data.speed_bound)
+
+
+class Acceleration(ConstraintPart):
+    """2 nu (N-1) rows: +-(u_k - u_{k-1}) <= a_max dt."""
+
+    name = "acceleration"
+    hard = True
+
+    def __init__(self, layout: Layout) -> None:
+        super().__init__(layout)
+        self._fixed = self._matrix()
+
+    def rows(self) -> int:
+        return 2 * self.layout.nu * (self.layout.horizon - 1)
+
+    def _matrix(self) -> NDArray[np.float64]:
+        lay = self.layout
+        steps, nu = lay.horizon - 1, lay.nu
+        diff = np.zeros((steps, nu, lay.n))
+        for k in range(steps):
+            diff[k, :, lay.command(k + 1)] = np.eye(nu)
+            diff[k, :, lay.command(k)] -= np.eye(nu)
+        diff = diff.reshape(steps * nu, lay.n)
+        return np.concatenate([diff, -diff])
+
+    def pattern(self) -> NDArray[np.bool_]:
+        return self._fixed != 0.0
+
+    def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
+        G[:] = self._fixed
+        step = np.asarray(data.profile.max_acceleration) * data.dt
+        h[:] = np.tile(step, 2 * (self.layout.horizon - 1))
+
+
+class SpeedBound(ConstraintPart):
+    """Holonomic only: u_0's translational speed inside an octagon inscribed in radius V."""
+
+    name = "speed_bound"
+    hard = True
+
+    def __init__(self, layout: Layout) -> None:
+        super().__init__(layout)
+        angles = 2 * math.pi * np.arange(OCTAGON) / OCTAGON
+        self.directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+    def rows(self) -> int:
+        return OCTAGON if self.layout.nu == 3 else 0
+
+    def pattern(self) -> NDArray[np.bool_]:
+        mask = np.zeros((self.rows(), self.layout.n), dtype=bool)
+        mask[:, :2] = self.layout.nu == 3
+        return mask
+
+    def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
+        if self.rows() == 0:
+            return
+        G[:] = 0.0
+        G[:, :2] = self.directions
+        h[:] = data.speed_bound * math.cos(math.pi / OCTAGON)

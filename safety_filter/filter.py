@@ -1,0 +1,404 @@
+"""The safety filter: nominal command in, the closest safe command out, one QP per control tick.
+
+One tick (:meth:`SafetyFilter.step`):
+
+1. validate the inputs cheaply (bad input -> "invalid_input": an emergency stop and the reason);
+2. people -> fixed-size arrays (nearest K inside their public zone), the kinematic model
+   linearised around the previous plan shifted by one step (or the nominal command);
+3. assemble the QP (:mod:`.qp`) and solve it with the configured backend;
+4. failed, infeasible, late or a hard row violated -> jerk-limited emergency stop ("stop");
+5. shape the command with ruckig (acceleration and jerk limits); an independent monitor checks
+   the shaped command against the exact braking bound from the current margins; when it fails,
+   the translational target is scaled down until the shaped command passes (normal braking),
+   else the emergency stop is sent ("stop").
+
+With nobody inside a public zone no QP is solved and the output is the nominal command (within
+the velocity limits) shaped by ruckig, status "free".
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import FilterConfig, RobotProfile
+from .constraints import TickData
+from .constraints.braking import braking_excess
+from .dynamics import KinematicModel
+from .exceptions import SafetyFilterError
+from .proxemics.zones import ZONE_NAMES, zone_index
+from .qp import QPBuilder, prepare_tick
+from .qp_problem import QPProblem
+from .smoothing import CommandSmoother, Proposal
+from .solvers import SolveResult, SolveStatus, make_backend
+from .types import Command, Person, RobotState
+
+logger = logging.getLogger(__name__)
+
+#: Largest violation of a hard row [same units as the row] accepted from a backend.
+HARD_ROW_TOLERANCE = 1e-6
+#: A shaped command may exceed the braking bound by this much [m/s] (floating point).
+MONITOR_TOLERANCE = 1e-9
+#: Bisection steps when scaling the translational target down to pass the monitor.
+SCALE_STEPS = 8
+
+
+class FilterStatus(str, enum.Enum):
+    """What the filter did this tick."""
+
+    FREE = "free"  # the nominal command passed (only shaped)
+    CONSTRAINED = "constrained"  # the QP (or the braking monitor) changed it
+    STOP = "stop"  # emergency stop: solver failure, late, infeasible, monitor
+    INVALID_INPUT = "invalid_input"  # emergency stop because the input was bad
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    """Outcome of one tick.
+
+    Attributes:
+        command: the safe command to send (body frame).
+        status: :class:`FilterStatus` (compares equal to its string value).
+        reason: why the filter stopped ("" unless status is stop / invalid_input).
+        diagnostics: dict, built on first access: "people" (per considered person: id,
+            distance [m], d_safety [m], required [m], margin [m], zone, speed_cap [m/s],
+            braking_bound [m/s], engaged), "ignored_people" (beyond their public zone or
+            beyond K), "active_constraints" (rows at their bound per part), "max_slack",
+            "solver", "solver_status", "iterations", "build_time" [s], "solve_time" [s],
+            "tick_time" [s], "fallback" (what replaced the QP's command, "" if nothing).
+    """
+
+    command: Command
+    status: FilterStatus
+    reason: str = ""
+    _record: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @cached_property
+    def diagnostics(self) -> dict:
+        """The tick's diagnostics (see the class docstring)."""
+        return _diagnostics(self._record)
+
+
+class SafetyFilter:
+    """Proxemic safety filter for one robot. Not thread-safe: one filter per control loop."""
+
+    def __init__(self, config: FilterConfig | None = None) -> None:
+        self.config = config if config is not None else FilterConfig()
+        cfg = self.config
+        self.profile: RobotProfile = cfg.profile
+        self.params = cfg.proxemics
+        self.model = KinematicModel(self.profile.kinematics, cfg.horizon, cfg.dt)
+        self.builder = QPBuilder(self.profile, cfg.weights, cfg.horizon, cfg.max_people)
+        self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
+        self.smoother = CommandSmoother(self.profile, cfg.dt)
+        self._lower = np.asarray(self.profile.min_velocity)
+        self._upper = np.asarray(self.profile.max_velocity)
+        self.reset()
+
+    # --- public -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the previous plan, time and executed command (the robot is assumed at rest)."""
+        self.smoother.reset()
+        self.last_problem: QPProblem | None = None
+        self.last_solution: NDArray[np.float64] | None = None
+        self._last_t: float | None = None
+
+    def step(
+        self,
+        nominal: Command,
+        robot: RobotState,
+        people: Sequence[Person] = (),
+        t: float | None = None,
+    ) -> FilterResult:
+        """The safe command for this tick.
+
+        Args:
+            nominal: the planner's command, body frame [m/s, m/s, rad/s].
+            robot: measured state, world frame.
+            people: tracked people, world frame (ids unique).
+            t: time of the measurement [s], strictly increasing between calls (None: not
+                checked).
+        Never raises: bad input gives status "invalid_input" and an emergency stop.
+        """
+        start = time.perf_counter()
+        problem = _validate(nominal, robot, people, t, self._last_t, self.profile)
+        if problem:
+            return self._emergency(FilterStatus.INVALID_INPUT, problem, start, {})
+        self._last_t = None if t is None else float(t)
+        try:
+            return self._tick(nominal, robot, people, start)
+        except (ArithmeticError, ValueError, IndexError, SafetyFilterError, RuntimeError) as err:
+            # A fault inside the tick (backend, numerics): flag it, log it, stop.
+            logger.exception("safety filter tick failed")
+            return self._emergency(FilterStatus.STOP, f"internal error: {err!r}", start, {})
+
+    # --- the tick -------------------------------------------------------------------------------
+    def _tick(self, nominal: Command, robot: RobotState, people, start: float) -> FilterResult:
+        profile, nu = self.profile, self.profile.nu
+        u_nom = self._axes(nominal.as_tuple())
+        body = robot.body_velocity()
+        measured = self._axes((body[0], body[1], robot.yaw_rate))
+        state = np.array([robot.position[0], robot.position[1], robot.yaw])
+        record: dict = {"profile": profile, "people_in": people, "solver": self.backend.name}
+        target = np.clip(u_nom, self._lower, self._upper)
+
+        data, chosen = prepare_tick(
+            model=self.model,
+            profile=profile,
+            params=self.params,
+            people_slots=self.config.max_people,
+            state=state,
+            command=self.smoother.velocity,
+            accel=self.smoother.acceleration,
+            measured=measured,
+            nominal=u_nom,
+            linearization=self._linearization(target),
+            people=people,
+        )
+        record.update(data=data, chosen=chosen)
+        if not data.any_active:
+            self.last_problem, self.last_solution = None, None
+            record.update(build_time=time.perf_counter() - start, solve_time=0.0)
+            status = (
+                FilterStatus.FREE if np.array_equal(target, u_nom) else FilterStatus.CONSTRAINED
+            )
+            return self._shape(target, status, data, measured, start, record)
+
+        problem = self.builder.build(data)
+        problem.meta.update(people=len(chosen))
+        self.last_problem = problem
+        record.update(
+            problem=problem, slices=self.builder.slices, n_commands=self.builder.layout.n_commands
+        )
+        built = time.perf_counter()
+        result = self._solve(problem)
+        record.update(build_time=built - start, solve_time=result.solve_time, result=result)
+        failure = self._failure(problem, result)
+        if failure:
+            self.last_solution = None
+            return self._emergency(FilterStatus.STOP, failure, start, record)
+        x = result.x
+        record["x"] = x
+        self.last_solution = x
+        u0 = x[:nu]
+        free = np.max(np.abs(u0 - u_nom)) <= 1e-6
+        if free:
+            u0 = u_nom
+        status = FilterStatus.FREE if free else FilterStatus.CONSTRAINED
+        return self._shape(u0, status, data, measured, start, record)
+
+    def _solve(self, problem: QPProblem) -> SolveResult:
+        if not self.backend.is_setup:
+            self.backend.setup(problem)
+        return self.backend.solve(problem, warm_start=self.last_solution)
+
+    def _failure(self, problem: QPProblem, result: SolveResult) -> str:
+        if result.status is not SolveStatus.SOLVED or result.x is None:
+            return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
+        violation = problem.max_violation(result.x, problem.hard_rows)
+        bounds = max(float(np.max(problem.lb - result.x)), float(np.max(result.x - problem.ub)))
+        if violation > HARD_ROW_TOLERANCE or bounds > HARD_ROW_TOLERANCE:
+            return (
+                f"solver {result.solver}: hard constraint violated by {max(violation, bounds):.2e}"
+            )
+        return ""
+
+    def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The previous plan shifted by one step, or the nominal command held."""
+        n, nu = self.config.horizon, self.profile.nu
+        if self.last_solution is None:
+            return np.tile(target, (n, 1))
+        plan = self.last_solution[: n * nu].reshape(n, nu)
+        return np.vstack([plan[1:], plan[-1:]])
+
+    def _shape(
+        self, target, status: FilterStatus, data: TickData, measured, start: float, record: dict
+    ) -> FilterResult:
+        """Smooth ``target``, check it with the braking monitor, scale down or stop if needed."""
+        proposal = self.smoother.propose(target)
+        if data.any_active and not self._passes(proposal, data, measured):
+            proposal, scale = self._scaled(target, data, measured)
+            if proposal is None:
+                reason = "braking monitor: no shaped command keeps the stopping distance"
+                return self._emergency(FilterStatus.STOP, reason, start, record)
+            record["fallback"] = f"translational target scaled by {scale:.3f} (braking monitor)"
+            status = FilterStatus.CONSTRAINED
+        self.smoother.commit(proposal)
+        record["tick_time"] = time.perf_counter() - start
+        return FilterResult(self._command(proposal.velocity), status, "", record)
+
+    def _passes(self, proposal: Proposal, data: TickData, measured) -> bool:
+        excess = braking_excess(data, proposal.velocity, proposal.acceleration, measured)
+        return bool(np.max(excess) <= MONITOR_TOLERANCE)
+
+    def _scaled(self, target, data: TickData, measured) -> tuple[Proposal | None, float]:
+        """The largest scale of the translational target whose shaped command passes."""
+        trans = list(self.profile.translational_axes)
+
+        def shaped(scale: float) -> Proposal:
+            scaled = target.copy()
+            scaled[trans] *= scale
+            return self.smoother.propose(scaled)
+
+        best = shaped(0.0)
+        if not self._passes(best, data, measured):
+            return None, 0.0
+        low, high, found = 0.0, 1.0, 0.0
+        for _ in range(SCALE_STEPS):
+            mid = (low + high) / 2
+            candidate = shaped(mid)
+            if self._passes(candidate, data, measured):
+                low, best, found = mid, candidate, mid
+            else:
+                high = mid
+        return best, found
+
+    def _emergency(
+        self, status: FilterStatus, reason: str, start: float, record: dict
+    ) -> FilterResult:
+        proposal = self.smoother.propose_stop()
+        self.smoother.commit(proposal)
+        self.last_solution = None
+        record["fallback"] = "emergency stop"
+        record["tick_time"] = time.perf_counter() - start
+        logger.warning("safety filter stop: %s", reason)
+        return FilterResult(self._command(proposal.velocity), status, reason, record)
+
+    def _axes(self, values: tuple[float, float, float]) -> NDArray[np.float64]:
+        vx, vy, wz = values
+        return np.array([vx, wz]) if self.profile.nu == 2 else np.array([vx, vy, wz])
+
+    def _command(self, velocity: NDArray[np.float64]) -> Command:
+        if self.profile.nu == 2:
+            return Command(float(velocity[0]), 0.0, float(velocity[1]))
+        return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
+
+
+# --- validation (cheap, at the top of step) -------------------------------------------------
+def _finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _finite_pair(value) -> bool:
+    return (
+        isinstance(value, tuple)
+        and len(value) == 2
+        and _finite_number(value[0])
+        and _finite_number(value[1])
+    )
+
+
+def _validate(nominal, robot, people, t, last_t, profile: RobotProfile) -> str:
+    """ "" when the inputs are usable, else the reason."""
+    if not isinstance(nominal, Command):
+        return f"nominal: expected a Command, got {type(nominal).__name__}"
+    if not all(_finite_number(getattr(nominal, name, None)) for name in ("vx", "vy", "wz")):
+        return "nominal: non-finite or non-numeric component"
+    if profile.kinematics == "unicycle" and nominal.vy != 0.0:
+        return f"nominal: vy = {nominal.vy} but {profile.name} cannot move sideways"
+    if not isinstance(robot, RobotState):
+        return f"robot: expected a RobotState, got {type(robot).__name__}"
+    if not (_finite_pair(robot.position) and _finite_pair(robot.velocity)):
+        return "robot: position/velocity must be pairs of finite numbers"
+    if not (_finite_number(robot.yaw) and _finite_number(robot.yaw_rate)):
+        return "robot: yaw/yaw_rate must be finite numbers"
+    if t is not None:
+        if not _finite_number(t):
+            return f"t: expected a finite number, got {t!r}"
+        if last_t is not None and t <= last_t:
+            return f"t: time must increase (got {t} after {last_t})"
+    if not isinstance(people, (list, tuple)):
+        return f"people: expected a list of Person, got {type(people).__name__}"
+    ids = set()
+    for index, person in enumerate(people):
+        if not isinstance(person, Person):
+            return f"people[{index}]: expected a Person, got {type(person).__name__}"
+        if not isinstance(person.id, (int, str)) or isinstance(person.id, bool):
+            return f"people[{index}]: invalid id {person.id!r}"
+        if person.id in ids:
+            return f"people[{index}]: duplicate id {person.id!r}"
+        ids.add(person.id)
+        if not (_finite_pair(person.position) and _finite_pair(person.velocity)):
+            return f"people[{index}] (id {person.id!r}): position/velocity missing or not finite"
+        for name in ("heading", "radius"):
+            value = getattr(person, name)
+            if value is not None and not _finite_number(value):
+                return f"people[{index}] (id {person.id!r}): {name} not finite"
+        if person.radius is not None and person.radius < 0:
+            return f"people[{index}] (id {person.id!r}): negative radius"
+        if not isinstance(person.engaged, bool):
+            return f"people[{index}] (id {person.id!r}): engaged must be a bool"
+    return ""
+
+
+# --- diagnostics (built lazily, on first access) ----------------------------------------------
+def _diagnostics(record: dict) -> dict:
+    from .constraints import FILLER
+    from .constraints.braking import braking_bound
+    from .proxemics.speed_field import PeopleArrays, person_fields
+
+    out: dict = {
+        "solver": record.get("solver", ""),
+        "solver_status": "",
+        "iterations": 0,
+        "build_time": record.get("build_time", 0.0),
+        "solve_time": record.get("solve_time", 0.0),
+        "tick_time": record.get("tick_time", 0.0),
+        "fallback": record.get("fallback", ""),
+        "active_constraints": {},
+        "max_slack": 0.0,
+        "people": [],
+        "ignored_people": [],
+    }
+    result = record.get("result")
+    if result is not None:
+        out["solver_status"] = result.status.value
+        out["iterations"] = result.iterations
+    problem, x = record.get("problem"), record.get("x")
+    if problem is not None and x is not None:
+        residual = problem.G @ x - problem.h
+        real = problem.h < FILLER
+        for name, rows in record["slices"].items():
+            count = int(np.sum((residual[rows] > -1e-7) & real[rows]))
+            if count:
+                out["active_constraints"][name] = count
+        out["max_slack"] = float(np.max(x[record["n_commands"] :], initial=0.0))
+    data: TickData | None = record.get("data")
+    if data is None:
+        return out
+    people = record.get("people_in", ())
+    chosen = record.get("chosen", [])
+    if chosen:
+        arrays = PeopleArrays.from_people([people[i] for i in chosen], data.params)
+        value, _, d_field = person_fields(data.state[None, :2], arrays, data.params)
+        cap = np.where(data.distance[: len(chosen)] <= d_field[0], 0.0, value[0])
+        bound = braking_bound(data)
+        zones = zone_index(data.distance, data.d_safety, phi=data.params.phi)
+    for slot, index in enumerate(chosen):
+        out["people"].append(
+            {
+                "id": people[index].id,
+                "distance": float(data.distance[slot]),
+                "d_safety": float(data.d_safety[slot]),
+                "required": float(data.required[slot]),
+                "margin": float(data.margin[slot]),
+                "zone": ZONE_NAMES[int(zones[slot])],
+                "speed_cap": float(cap[slot]),
+                "braking_bound": float(bound[slot]),
+                "engaged": bool(data.engaged[slot]),
+            }
+        )
+    chosen_set = set(chosen)
+    out["ignored_people"] = [p.id for i, p in enumerate(people) if i not in chosen_set]
+    return out
+
+
+__all__ = ["FilterResult", "FilterStatus", "SafetyFilter"]

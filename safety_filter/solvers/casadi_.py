@@ -1,0 +1,126 @@
+"""casadi's conic interface (``casadi.conic``) with a QP plugin: daqp, osqp or qpoases.
+
+Registered as ``"casadi:<plugin>"``. The conic object is created once for the problem's sparsity
+(from ``problem.pattern``); each tick passes the new values. casadi converts its inputs and
+outputs on each call, which costs tens of microseconds on top of the plugin's solve.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..exceptions import MissingDependencyError
+from ..qp_problem import QPProblem
+from .base import Backend, SolveResult, SolveStatus
+
+try:
+    import casadi
+except ImportError:  # pragma: no cover - optional dependency
+    casadi = None
+
+PLUGINS = ("daqp", "osqp", "qpoases")
+TOLERANCES = {"daqp": 1e-6, "qpoases": 1e-6, "osqp": 1e-3}
+_INF = 1e30
+
+
+def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict:
+    common = {"error_on_fail": False}
+    if plugin == "osqp":
+        return {
+            **common,
+            "osqp": {
+                "verbose": False,
+                "eps_abs": 1e-6,
+                "eps_rel": 1e-6,
+                "polish": True,
+                "max_iter": 4000,
+            },
+        }
+    if plugin == "qpoases":
+        return {
+            **common,
+            "printLevel": "none",
+            "CPUtime": time_limit,
+            "nWSR": max_iterations,
+            "sparse": False,
+            "schur": False,
+        }
+    return {**common, "daqp": {"iter_limit": max_iterations}}
+
+
+class CasadiBackend(Backend):
+    """casadi conic with ``plugin``."""
+
+    def __init__(
+        self, plugin: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+    ) -> None:
+        if casadi is None:
+            raise MissingDependencyError("casadi", "solvers", "the casadi backends")
+        if plugin not in PLUGINS or not casadi.has_conic(plugin):
+            raise MissingDependencyError(f"casadi plugin {plugin}", "solvers", f"casadi:{plugin}")
+        super().__init__(time_limit=time_limit, max_iterations=max_iterations)
+        self.plugin = plugin
+        self.name = f"casadi:{plugin}"
+        self.tolerance = TOLERANCES.get(plugin, 1e-4)
+        self._conic = None
+
+    def setup(self, problem: QPProblem) -> None:
+        start = time.perf_counter()
+        pattern = (
+            problem.pattern
+            if problem.pattern is not None
+            else np.ones((problem.m, problem.n), bool)
+        )
+        h_sp = casadi.Sparsity.triplet(
+            problem.n, problem.n, *map(list, np.nonzero(problem.P != 0.0))
+        )
+        a_sp = casadi.Sparsity.triplet(problem.m, problem.n, *map(list, np.nonzero(pattern)))
+        opts = _plugin_options(self.plugin, self.time_limit, self.max_iterations)
+        self._conic = casadi.conic("filter_qp", self.plugin, {"h": h_sp, "a": a_sp}, opts)
+        self._shape = (problem.n, problem.m)
+        self.setup_time = time.perf_counter() - start
+        self.is_setup = True
+
+    def solve(self, problem: QPProblem, warm_start=None) -> SolveResult:
+        setup_time = 0.0
+        if self._conic is None or self._shape != (problem.n, problem.m):
+            self.setup(problem)
+            setup_time = self.setup_time
+        start = time.perf_counter()
+        # Dense inputs are projected onto the set-up sparsity (entries outside it are zero).
+        args = {
+            "h": problem.P,
+            "g": problem.q,
+            "a": problem.G,
+            "lba": -_INF,
+            "uba": problem.h,
+            "lbx": problem.lb,
+            "ubx": problem.ub,
+        }
+        if warm_start is not None:
+            args["x0"] = warm_start
+        try:
+            out = self._conic(**args)
+        except RuntimeError as err:  # casadi raises for plugin failures it does not map
+            elapsed = time.perf_counter() - start
+            return self._finish(None, SolveStatus.FAILED, -1, elapsed, raw_status=str(err))
+        elapsed = time.perf_counter() - start
+        stats = self._conic.stats()
+        ok = bool(stats.get("success", False))
+        status = SolveStatus.SOLVED if ok else SolveStatus.FAILED
+        x = np.asarray(out["x"]).reshape(-1) if ok else None
+        iterations = (
+            int(stats.get("iter_count", -1))
+            if isinstance(stats.get("iter_count"), (int, float))
+            else -1
+        )
+        return self._finish(
+            x,
+            status,
+            iterations,
+            elapsed,
+            setup_time=setup_time,
+            raw_status=stats.get("return_status"),
+        )

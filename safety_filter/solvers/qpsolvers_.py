@@ -1,0 +1,63 @@
+"""Any solver qpsolvers knows, called cold each tick (comparable with qpbenchmark's cold solves).
+
+Registered as ``"qpsolvers:<name>"`` (e.g. ``"qpsolvers:quadprog"``). qpsolvers builds the
+solver's data from scratch on every call: simple, but slower than the native backends.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ..exceptions import MissingDependencyError
+from ..qp_problem import QPProblem
+from .base import Backend, SolveResult, SolveStatus
+
+try:
+    import qpsolvers
+except ImportError:  # pragma: no cover - optional dependency
+    qpsolvers = None
+
+#: Per-solver tolerance on u_0 against the reference (interior-point / ADMM are looser).
+TOLERANCES = {
+    "quadprog": 1e-6,
+    "daqp": 1e-6,
+    "clarabel": 1e-5,
+    "piqp": 1e-5,
+    "proxqp": 1e-4,
+    "osqp": 1e-3,
+}
+
+
+class QpsolversBackend(Backend):
+    """``qpsolvers.solve_problem`` with the given solver, cold."""
+
+    def __init__(
+        self, solver: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+    ) -> None:
+        if qpsolvers is None:
+            raise MissingDependencyError("qpsolvers", "solvers", "the qpsolvers backends")
+        if solver not in qpsolvers.available_solvers:
+            raise MissingDependencyError(solver, "solvers", f"the qpsolvers:{solver} backend")
+        super().__init__(time_limit=time_limit, max_iterations=max_iterations)
+        self.solver = solver
+        self.name = f"qpsolvers:{solver}"
+        self.tolerance = TOLERANCES.get(solver, 1e-4)
+
+    def solve(self, problem: QPProblem, warm_start=None) -> SolveResult:
+        qp = qpsolvers.Problem(
+            problem.P, problem.q, problem.G, problem.h, lb=problem.lb, ub=problem.ub
+        )
+        kwargs = {"initvals": warm_start} if warm_start is not None else {}
+        start = time.perf_counter()
+        solution = qpsolvers.solve_problem(qp, solver=self.solver, **kwargs)
+        elapsed = time.perf_counter() - start
+        found = bool(solution.found) and solution.x is not None
+        status = SolveStatus.SOLVED if found else SolveStatus.FAILED
+        return self._finish(
+            solution.x if found else None,
+            status,
+            -1,
+            elapsed,
+            raw_status=solution.found,
+            extras={"extras": solution.extras},
+        )
