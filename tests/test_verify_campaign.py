@@ -1,0 +1,203 @@
+"""Campaign machinery of safety_filter.verify: results file, resume, CLI, report, pool and Dask.
+
+These runs use the analytic check only (``closed_loop=0``) so they stay fast; the closed loop is
+exercised in test_verify_closed_loop.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from safety_filter.cli import main
+from safety_filter.exceptions import ConfigError
+from safety_filter.verify import SweepSettings, load_targets, run_campaign
+from safety_filter.verify import campaign as campaign_module
+from safety_filter.verify.store import ResultsStore
+
+ANALYTIC = SweepSettings.quick(closed_loop=0)
+REAL_EVALUATE = campaign_module.evaluate_cases
+PASSING_TOML = """
+robot = "scout_mini"
+
+[verify]
+approach = "orthogonal"
+detection_capability = 0.03   # C = 8 (30 - 14) mm = 0.128 m
+"""
+
+
+def _targets(tmp_path, text=PASSING_TOML):
+    path = tmp_path / "config.toml"
+    path.write_text(text, encoding="utf-8")
+    return load_targets(path, None, None), path
+
+
+class Killed(Exception):
+    """Stands for the campaign being killed (pytest reserves KeyboardInterrupt for itself)."""
+
+
+def _record_evaluations(monkeypatch, fail_after: int | None = None):
+    seen: list[str] = []
+    real = REAL_EVALUATE
+
+    def recording(cases, context):
+        if fail_after is not None and len(seen) >= fail_after:
+            raise Killed
+        seen.extend(case.id for case in cases)
+        return real(cases, context)
+
+    monkeypatch.setattr(campaign_module, "evaluate_cases", recording)
+    return seen
+
+
+def test_results_are_written_as_they_complete_and_resume_skips_them(tmp_path, monkeypatch):
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    seen = _record_evaluations(monkeypatch, fail_after=1)
+    sweep = SweepSettings(**{**ANALYTIC.__dict__, "robot_speeds": 9})  # 9*4*3 = 108 cases, 2 tasks
+    with pytest.raises(Killed):
+        run_campaign(targets, iso, out, sweep=sweep, report=False)
+    written = ResultsStore(out).read()
+    assert [row["case_id"] for row in written] == seen  # the finished task is on disk
+    assert 0 < len(written) < 108
+
+    # A kill during a write leaves a cut-off line: it is dropped and that case redone.
+    with open(out / "results.csv", "a", encoding="utf-8") as handle:
+        handle.write("a-scout_mini-deadbeef00,analytic,scout_mi")
+    first = {row["case_id"] for row in written}
+    seen = _record_evaluations(monkeypatch)
+    result = run_campaign(targets, iso, out, sweep=sweep, resume=True, report=False)
+    assert result.computed == 108 - len(first)
+    assert first.isdisjoint(seen)
+    ids = [row["case_id"] for row in result.rows]
+    assert len(ids) == len(set(ids)) == 108
+    assert result.passed
+
+
+def test_resume_refuses_other_settings(tmp_path):
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    run_campaign(targets, iso, out, sweep=ANALYTIC, report=False)
+    with pytest.raises(ConfigError, match="other settings"):
+        run_campaign(
+            targets, iso.with_(intrusion=0.2), out, sweep=ANALYTIC, resume=True, report=False
+        )
+
+
+def test_more_cases_extend_a_campaign(tmp_path, monkeypatch):
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    run_campaign(targets, iso, out, sweep=ANALYTIC, report=False)
+    seen = _record_evaluations(monkeypatch)
+    bigger = SweepSettings(**{**ANALYTIC.__dict__, "approach_angles": 5})  # adds 45, 135 deg
+    result = run_campaign(targets, iso, out, sweep=bigger, resume=False, report=False)
+    assert result.computed == len(result.rows)  # without --resume everything is redone
+    assert len(seen) == len(result.rows)
+
+
+def test_process_pool_gives_the_serial_results(tmp_path):
+    (targets, iso), _ = _targets(tmp_path)
+    serial = run_campaign(targets, iso, tmp_path / "a", sweep=ANALYTIC, report=False)
+    pooled = run_campaign(targets, iso, tmp_path / "b", sweep=ANALYTIC, workers=2, report=False)
+    by_id = {row["case_id"]: row["margin"] for row in serial.rows}
+    assert {row["case_id"]: row["margin"] for row in pooled.rows} == by_id
+
+
+def test_dask_local_cluster_on_loopback(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    (targets, iso), _ = _targets(tmp_path)
+    serial = run_campaign(targets, iso, tmp_path / "a", sweep=ANALYTIC, report=False)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp://",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        result = run_campaign(
+            targets, iso, tmp_path / "b", sweep=ANALYTIC, scheduler=address, report=False
+        )
+    assert {r["case_id"]: r["margin"] for r in result.rows} == {
+        r["case_id"]: r["margin"] for r in serial.rows
+    }
+
+
+def test_cli_exit_codes_json_and_report(tmp_path, capsys):
+    _, config = _targets(tmp_path)
+    out = tmp_path / "pass"
+    code = main(
+        [
+            "verify",
+            "--config",
+            str(config),
+            "--quick",
+            "--cases",
+            "0",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    captured = capsys.readouterr()
+    assert code == 0
+    summary = json.loads(captured.out)  # nothing but the JSON on stdout
+    assert summary["passed"] and summary["counts"]["failed"] == 0
+    assert "cases" in captured.err  # the progress bar
+    assert summary == json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "Verdict: PASS" in report and "| numpy |" in report and "detection_capability" in report
+    for name in ("margin_vs_speed.png", "heatmap.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+
+    # The default declared intrusion distance (ISO 13855 body detection, 0.85 m) fails.
+    code = main(
+        [
+            "verify",
+            "--robot",
+            "go1",
+            "--quick",
+            "--cases",
+            "0",
+            "--workers",
+            "1",
+            "--out",
+            str(tmp_path / "fail"),
+            "--json",
+        ]
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 1
+    assert summary["failing_cases"] and summary["failing_cases"][0].startswith("a-go1-")
+    worst = summary["worst_cases"][0]
+    assert worst["margin"] < 0 and "robot_speed" in worst["parameters"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["verify", "--robot", "r2d2"],
+        ["verify", "--workers", "0"],
+        ["verify", "--standard", "iso1"],
+    ],
+)
+def test_cli_usage_errors_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+
+
+def test_cli_input_errors_exit_2(tmp_path, capsys):
+    assert main(["verify", "--config", str(tmp_path / "missing.toml"), "--out", str(tmp_path)]) == 2
+    bad = tmp_path / "bad.toml"
+    bad.write_text('robot = "go1"\n[verify]\nintrusoin = 0.1\n', encoding="utf-8")
+    assert main(["verify", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "intrusoin" in capsys.readouterr().err
+    assert (
+        main(["verify", "--config", str(bad), "--robot", "scout_mini", "--out", str(tmp_path)]) == 2
+    )
