@@ -14,7 +14,7 @@ from . import __version__
 from .exceptions import SafetyFilterError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("zones", "personalize", "verify")
+COMMANDS: tuple[str, ...] = ("zones", "personalize", "verify", "run")
 
 
 def build_parser() -> argparse.ArgumentParser:

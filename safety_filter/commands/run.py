@@ -1,0 +1,245 @@
+"""``safety-filter run``: a scenario's people and planner, through the filter, out to a robot.
+
+The scenario runs in real time: each control period the people, perception and planner of the
+simulation produce the nominal command, the SafetyFilter makes it safe, and a platform client
+sends it to the robot (``go1-sim`` and ``scout-mini-sim`` start a simulated robot on loopback
+UDP or a python-can virtual bus; ``go1`` and ``scout-mini`` drive the real one). The robot's own
+feedback (its odometry and measured velocity) is the robot state the filter and the metrics see.
+Prints the run's metrics as JSON, and the platform's faults to stderr; ``--log`` writes the run
+log (JSON Lines) tick by tick. Closing, interrupted or failed, always leaves the robot stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections import Counter
+from contextlib import ExitStack
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import InvalidInputError, PlatformError
+from ..types import Command, RobotState
+
+#: --platform choices -> robot profile.
+PLATFORMS: dict[str, str] = {
+    "go1-sim": "go1",
+    "scout-mini-sim": "scout_mini",
+    "go1": "go1",
+    "scout-mini": "scout_mini",
+}
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a scenario through the filter to a (simulated or real) robot, in real time",
+        description=__doc__.split("\n\n")[1],
+    )
+    parser.add_argument("--platform", choices=tuple(PLATFORMS), required=True)
+    parser.add_argument("--scenario", required=True, help="scenario name (see `simulate`)")
+    parser.add_argument("--duration", type=_positive, help="longest run time [s]")
+    parser.add_argument("--seed", type=int, default=0, help="perception noise seed")
+    parser.add_argument("--people-file", type=Path, help="trajectory file for crowd-replay")
+    parser.add_argument("--log", type=Path, help="JSON Lines run log, written tick by tick")
+    parser.add_argument("--no-settle", action="store_true", help="run the full duration")
+    go1 = parser.add_argument_group("go1")
+    go1.add_argument("--host", default="192.168.123.161", help="Go1 high-level address")
+    go1.add_argument("--port", type=int, default=8082, help="Go1 high-level UDP port")
+    go1.add_argument("--local-port", type=int, default=8080, help="local UDP port")
+    scout = parser.add_argument_group("scout-mini")
+    scout.add_argument("--channel", default="can0", help="CAN channel")
+    scout.add_argument("--interface", default="socketcan", help="python-can interface")
+    parser.set_defaults(func=run)
+
+
+def limits_of(profile: Any):
+    """The profile's velocity range as platform limits (vy = 0 for a unicycle)."""
+    from platforms.base import VelocityLimits
+
+    low, high = profile.min_velocity, profile.max_velocity
+    if profile.kinematics == "unicycle":
+        return VelocityLimits(vx=(low[0], high[0]), vy=(0.0, 0.0), wz=(low[1], high[1]))
+    return VelocityLimits(vx=(low[0], high[0]), vy=(low[1], high[1]), wz=(low[2], high[2]))
+
+
+class PlatformBase:
+    """Stands in for the simulator's base: the state is the robot's feedback, a step sends.
+
+    The robot's odometry is mapped into the scenario's world frame so that the pose it reports
+    when the run starts is the scenario's start pose. :meth:`step` sends the command and waits
+    for the next control period (real-time pacing).
+
+    Args:
+        platform: a connected :class:`platforms.base.Platform`.
+        start: the scenario's initial robot state (world frame).
+    """
+
+    def __init__(self, platform: Any, start: RobotState) -> None:
+        self.platform = platform
+        first = platform.state()
+        if first.odometry is None:
+            raise PlatformError(f"{type(platform).__name__} reports no odometry")
+        self._origin = first.odometry
+        self._start = (start.position[0], start.position[1], start.yaw)
+        self._deadline: float | None = None
+        self.faults: Counter[str] = Counter()
+        self.late_ticks = 0
+
+    @property
+    def state(self) -> RobotState:
+        """The robot's state in the scenario's world frame, from its latest feedback."""
+        feedback = self.platform.state()
+        self.faults.update(feedback.fault_codes)
+        ox, oy, oyaw = feedback.odometry
+        x0, y0, yaw0 = self._origin
+        sx, sy, syaw = self._start
+        turn = syaw - yaw0
+        c, s = math.cos(turn), math.sin(turn)
+        dx, dy = ox - x0, oy - y0
+        yaw = math.remainder(syaw + oyaw - yaw0, math.tau)
+        bvx, bvy, wz = feedback.velocity
+        cy, sy_ = math.cos(yaw), math.sin(yaw)
+        return RobotState(
+            (sx + c * dx - s * dy, sy + s * dx + c * dy),
+            yaw,
+            (cy * bvx - sy_ * bvy, sy_ * bvx + cy * bvy),
+            wz,
+        )
+
+    def step(self, command: Command, dt: float) -> RobotState:
+        """Send ``command`` and wait until the next period of ``dt`` [s]; the new state."""
+        self.platform.send(command)
+        now = time.monotonic()
+        self._deadline = (now if self._deadline is None else self._deadline) + dt
+        delay = self._deadline - now
+        if delay > 0:
+            time.sleep(delay)
+        else:
+            self.late_ticks += 1
+            if delay < -dt:  # more than a period behind: resume from now, do not rush
+                self._deadline = now
+        return self.state
+
+
+def _platform(name: str, profile: Any, args: argparse.Namespace, stack: ExitStack):
+    """The platform client for ``name`` (starting the simulated robot it talks to)."""
+    limits = limits_of(profile)
+    if name == "go1-sim":
+        from platforms.go1 import Go1, SimulatedGo1
+
+        sim = stack.enter_context(SimulatedGo1())
+        return Go1(*sim.address, 0, local_host="127.0.0.1", limits=limits)
+    if name == "go1":
+        from platforms.go1 import Go1
+
+        return Go1(args.host, args.port, args.local_port, limits=limits)
+    from platforms.scout_mini import ScoutMini, SimulatedScoutMini
+
+    if name == "scout-mini-sim":
+        channel = f"safety-filter-run-{os.getpid()}-{time.monotonic_ns()}"
+        stack.enter_context(SimulatedScoutMini(channel))
+        return ScoutMini(channel, "virtual", limits=limits)
+    return ScoutMini(args.channel, args.interface, limits=limits)
+
+
+def run_on_platform(
+    scenario: str,
+    platform_name: str,
+    *,
+    seed: int = 0,
+    duration: float | None = None,
+    people_file: Path | None = None,
+    log_path: Path | None = None,
+    settle: bool = True,
+    options: argparse.Namespace | None = None,
+):
+    """Run ``scenario`` through the filter to the platform ``platform_name`` (see the module
+    docstring) and return ``(SimResult, PlatformBase)``; the robot is stopped on return."""
+    from ..sim import SCENARIOS, Perception, PerceptionSettings, Simulation
+    from ..sim.scenarios import SETTLE_TIME, ScenarioContext, Settled, make_filter
+
+    if platform_name not in PLATFORMS:
+        raise InvalidInputError("platform", f"expected one of {', '.join(PLATFORMS)}")
+    if scenario not in SCENARIOS:
+        raise InvalidInputError("scenario", f"expected one of {', '.join(SCENARIOS)}")
+    robot = PLATFORMS[platform_name]
+    safety_filter = make_filter(robot)
+    profile = safety_filter.profile
+    run_time = float(duration) if duration is not None else SCENARIOS[scenario].duration
+    setup = SCENARIOS[scenario].build(
+        ScenarioContext(
+            robot=robot,
+            kinematics=profile.kinematics,
+            cruise_speed=min(1.0, float(profile.max_speed)),
+            seed=seed,
+            duration=run_time,
+            people_file=people_file,
+        )
+    )
+    tolerance = 0.3
+    until = (
+        Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
+        if settle
+        else None
+    )
+    with ExitStack() as stack:
+        platform = _platform(platform_name, profile, options or argparse.Namespace(), stack)
+        stack.enter_context(platform)
+        base = PlatformBase(platform, setup.robot)
+        simulation = Simulation(
+            safety_filter,
+            robot=base.state,
+            people=setup.people,
+            planner=setup.planner,
+            duration=run_time,
+            perception=Perception(PerceptionSettings(latency=float(profile.t1)), seed=seed),
+            until=until,
+            log_path=log_path,
+            metadata={
+                "scenario": scenario,
+                "robot": robot,
+                "seed": seed,
+                "platform": platform_name,
+                **setup.extras,
+            },
+            goal=setup.goal,
+            goal_tolerance=tolerance,
+        )
+        simulation.base = base  # the robot, through its platform, replaces the simulated base
+        result = simulation.run()
+    return result, base
+
+
+def run(args: argparse.Namespace) -> int:
+    result, base = run_on_platform(
+        args.scenario,
+        args.platform,
+        seed=args.seed,
+        duration=args.duration,
+        people_file=args.people_file,
+        log_path=args.log,
+        settle=not args.no_settle,
+        options=args,
+    )
+    if base.faults:
+        seen = ", ".join(f"{code} ({count} ticks)" for code, count in sorted(base.faults.items()))
+        print(f"safety-filter run: platform faults: {seen}", file=sys.stderr)
+    if base.late_ticks:
+        print(f"safety-filter run: {base.late_ticks} ticks ran late", file=sys.stderr)
+    print(json.dumps(result.metrics.to_dict(), indent=2))
+    return 0
+
+
+__all__ = ["PLATFORMS", "PlatformBase", "limits_of", "run_on_platform"]

@@ -1,0 +1,63 @@
+"""``safety-filter run`` through the simulated robots reproduces ``simulate`` (loopback)."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("can")  # scout-mini-sim runs on python-can
+
+from safety_filter.cli import main
+from safety_filter.commands.run import run_on_platform
+from safety_filter.sim import run_scenario
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def no_thread_left():
+    before = set(threading.enumerate())
+    yield
+    deadline = time.monotonic() + 2.0
+    while set(threading.enumerate()) - before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not set(threading.enumerate()) - before
+
+
+@pytest.mark.parametrize(
+    ("platform", "robot"), [("go1-sim", "go1"), ("scout-mini-sim", "scout_mini")]
+)
+def test_run_through_simulated_robot_matches_simulate(platform, robot):
+    duration = 2.5
+    result, base = run_on_platform("approach-standing", platform, duration=duration)
+    reference = run_scenario("approach-standing", robot=robot, duration=duration)
+    ran, expected = result.log.robot_position, reference.log.robot_position
+    assert len(ran) == len(expected)
+    # the robot's own odometry follows the simulated base within a few centimetres
+    assert np.abs(ran - expected).max() < 0.1
+    assert ran[-1, 0] > 1.0  # it did move towards the person
+    assert result.metrics.min_separation == pytest.approx(reference.metrics.min_separation, abs=0.1)
+    assert result.metrics.ticks_inside_safety_moving_towards == 0
+    assert result.metrics.status_counts == reference.metrics.status_counts
+    assert not base.faults
+
+
+def test_run_command_prints_metrics_and_writes_the_log(tmp_path, capsys):
+    log = tmp_path / "run.jsonl"
+    args = ["run", "--platform", "go1-sim", "--scenario", "crossing", "--duration", "0.5"]
+    code = main([*args, "--log", str(log)])
+    assert code == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert metrics["scenario"] == "crossing" and metrics["ticks"] >= 10
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    assert lines[0]["type"] == "header" and lines[0]["platform"] == "go1-sim"
+    assert lines[-1]["type"] == "end"
+
+
+def test_unknown_scenario_is_a_usage_error(capsys):
+    assert main(["run", "--platform", "go1-sim", "--scenario", "nope"]) == 2
+    assert "scenario" in capsys.readouterr().err
