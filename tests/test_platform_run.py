@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import threading
 import time
 
@@ -12,10 +13,9 @@ import pytest
 pytest.importorskip("can")  # scout-mini-sim runs on python-can
 
 from safety_filter.cli import main
-from safety_filter.commands.run import run_on_platform
+from safety_filter.commands.run import PlatformBase, run_on_platform
 from safety_filter.sim import run_scenario
-
-pytestmark = pytest.mark.slow
+from safety_filter.types import Command, RobotState
 
 
 @pytest.fixture(autouse=True)
@@ -28,6 +28,7 @@ def no_thread_left():
     assert not set(threading.enumerate()) - before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("platform", "robot"), [("go1-sim", "go1"), ("scout-mini-sim", "scout_mini")]
 )
@@ -46,6 +47,7 @@ def test_run_through_simulated_robot_matches_simulate(platform, robot):
     assert not base.faults
 
 
+@pytest.mark.slow
 def test_run_command_prints_metrics_and_writes_the_log(tmp_path, capsys):
     log = tmp_path / "run.jsonl"
     args = ["run", "--platform", "go1-sim", "--scenario", "crossing", "--duration", "0.5"]
@@ -61,3 +63,36 @@ def test_run_command_prints_metrics_and_writes_the_log(tmp_path, capsys):
 def test_unknown_scenario_is_a_usage_error(capsys):
     assert main(["run", "--platform", "go1-sim", "--scenario", "nope"]) == 2
     assert "scenario" in capsys.readouterr().err
+
+
+class _Reading:
+    def __init__(self, odometry, velocity=(0.0, 0.0, 0.0)):
+        self.odometry, self.velocity, self.fault_codes = odometry, velocity, ()
+
+
+class _StubPlatform:
+    def __init__(self):
+        self.reading = _Reading((5.0, 5.0, 1.0))
+        self.sent = []
+
+    def state(self):
+        return self.reading
+
+    def send(self, command):
+        self.sent.append(command)
+
+
+@pytest.mark.parametrize("start_yaw", [0.0, math.pi / 2, -2.0])
+def test_platform_base_maps_odometry_into_the_scenario_frame(start_yaw):
+    stub = _StubPlatform()
+    base = PlatformBase(stub, RobotState((1.0, 2.0), start_yaw))
+    assert base.state.position == pytest.approx((1.0, 2.0))
+    assert base.state.yaw == pytest.approx(start_yaw)
+    # the robot drives 1 m straight ahead (its odometry heading is 1.0 rad) at 0.5 m/s
+    stub.reading = _Reading((5.0 + math.cos(1.0), 5.0 + math.sin(1.0), 1.0), (0.5, 0.0, 0.1))
+    state = base.step(Command(0.5), 0.001)
+    assert stub.sent == [Command(0.5)]
+    ahead = (math.cos(start_yaw), math.sin(start_yaw))
+    assert state.position == pytest.approx((1.0 + ahead[0], 2.0 + ahead[1]))
+    assert state.velocity == pytest.approx((0.5 * ahead[0], 0.5 * ahead[1]))
+    assert state.yaw_rate == 0.1

@@ -100,8 +100,26 @@ class PlatformBase:
     @property
     def state(self) -> RobotState:
         """The robot's state in the scenario's world frame, from its latest feedback."""
+        return self._world(self.platform.state())
+
+    def step(self, command: Command, dt: float) -> RobotState:
+        """Send ``command``, wait until the next period of ``dt`` [s], count the active faults
+        (once per tick) and return the new state."""
+        self.platform.send(command)
+        now = time.monotonic()
+        self._deadline = (now if self._deadline is None else self._deadline) + dt
+        delay = self._deadline - now
+        if delay > 0:
+            time.sleep(delay)
+        else:
+            self.late_ticks += 1
+            if delay < -dt:  # more than a period behind: resume from now, do not rush
+                self._deadline = now
         feedback = self.platform.state()
         self.faults.update(feedback.fault_codes)
+        return self._world(feedback)
+
+    def _world(self, feedback: Any) -> RobotState:
         ox, oy, oyaw = feedback.odometry
         x0, y0, yaw0 = self._origin
         sx, sy, syaw = self._start
@@ -117,20 +135,6 @@ class PlatformBase:
             (cy * bvx - sy_ * bvy, sy_ * bvx + cy * bvy),
             wz,
         )
-
-    def step(self, command: Command, dt: float) -> RobotState:
-        """Send ``command`` and wait until the next period of ``dt`` [s]; the new state."""
-        self.platform.send(command)
-        now = time.monotonic()
-        self._deadline = (now if self._deadline is None else self._deadline) + dt
-        delay = self._deadline - now
-        if delay > 0:
-            time.sleep(delay)
-        else:
-            self.late_ticks += 1
-            if delay < -dt:  # more than a period behind: resume from now, do not rush
-                self._deadline = now
-        return self.state
 
 
 def _platform(name: str, profile: Any, args: argparse.Namespace, stack: ExitStack):
