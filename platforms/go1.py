@@ -1,9 +1,10 @@
 """Unitree Go1 platform: high-level UDP client, with an optional official-SDK backend.
 
 The client sends a HighCmd every ``1 / rate_hz`` seconds (500 Hz by default, as the SDK examples
-do): mode 2 (walk) with the configured gait while the command is non-zero, mode 1 (force stand)
-with zero velocity when it is zero. It reads every HighState the robot answers with (CRC checked,
-encrypted as the robot sends it) for the measured velocity, odometry, mode and battery.
+do): mode 2 (walk) with the configured gait while the command is non-zero, the stand mode (1,
+force stand, by default; or 0) with zero velocity when it is zero. It reads every HighState the
+robot answers with (CRC checked, encrypted as the robot sends it) for the measured velocity,
+odometry, mode and battery.
 
 Two backends produce the same packets:
 
@@ -39,6 +40,7 @@ from .go1_protocol import (
     HIGH_LEVEL,
     HIGH_STATE_SIZE,
     MODE_FORCE_STAND,
+    MODE_IDLE,
     MODE_NAMES,
     MODE_WALK,
     HighCmd,
@@ -87,6 +89,8 @@ class Go1(Platform):
             :data:`TRANSIENT_ERRNOS`) is retried before the sender thread fails [s].
         connect_timeout: :meth:`connect` fails when no HighState arrives within this [s].
         gait_type: walking gait for velocity commands (1 trot, 2 trot running, 3 climb stair).
+        stand_mode: mode sent for zero velocity, during the handshake and on close: 1 (force
+            stand, default) or 0 (idle, default stand).
         limits: the deployment's own velocity limits, intersected with the gait's ranges.
         backend: ``"udp"`` (this library's codec) or ``"sdk"`` (Unitree's binding).
         level_flag: 0xEE, or 0x00 for firmware that expects it (``"udp"`` backend only).
@@ -105,6 +109,7 @@ class Go1(Platform):
         connect_timeout: float = 1.0,
         link_timeout: float = 0.5,
         gait_type: int = GAIT_TROT,
+        stand_mode: int = MODE_FORCE_STAND,
         limits: VelocityLimits | None = None,
         backend: Backend = "udp",
         level_flag: int = HIGH_LEVEL,
@@ -113,6 +118,8 @@ class Go1(Platform):
             raise InvalidInputError(
                 "gait_type", f"must be a walking gait {sorted(GAIT_LIMITS)}, got {gait_type!r}"
             )
+        if stand_mode not in (MODE_IDLE, MODE_FORCE_STAND):
+            raise InvalidInputError("stand_mode", f"must be 0 or 1, got {stand_mode!r}")
         if backend not in ("udp", "sdk"):
             raise InvalidInputError("backend", f"must be 'udp' or 'sdk', got {backend!r}")
         gait_limits = GAIT_LIMITS[gait_type]
@@ -130,6 +137,7 @@ class Go1(Platform):
         self.local_host, self.local_port = local_host, int(local_port)
         self.connect_timeout = float(connect_timeout)
         self.gait_type = gait_type
+        self.stand_mode = stand_mode
         self.backend = backend
         self.level_flag = level_flag
         self._link: _UdpLink | _SdkLink | None = None
@@ -179,7 +187,7 @@ class Go1(Platform):
             and abs(command.vy) < STAND_BELOW[0]
             and (abs(command.wz) < STAND_BELOW[1])
         ):
-            self._link.send(MODE_FORCE_STAND, 0, 0.0, 0.0, 0.0)
+            self._link.send(self.stand_mode, 0, 0.0, 0.0, 0.0)
         else:
             self._link.send(MODE_WALK, self.gait_type, command.vx, command.vy, command.wz)
 

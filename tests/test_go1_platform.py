@@ -13,7 +13,7 @@ import pytest
 
 from platforms.base import VelocityLimits
 from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
-from safety_filter.exceptions import MissingDependencyError, PlatformError
+from safety_filter.exceptions import InvalidInputError, MissingDependencyError, PlatformError
 from safety_filter.types import Command
 
 
@@ -230,3 +230,13 @@ def test_network_unreachable_for_a_moment_is_survived(monkeypatch):
         assert dog.state().faults == ()
         assert sim.velocity[0] == pytest.approx(0.4)
     assert_stopped(sim)
+
+
+def test_stand_mode_idle_is_configurable():
+    with SimulatedGo1() as sim:
+        with client(sim, stand_mode=0) as dog:
+            dog.stop()
+            assert wait_for(lambda: sim.last_command is not None and sim.last_command.mode == 0)
+        assert sim.last_command.mode == 0 and sim.velocity == (0.0, 0.0, 0.0)
+    with pytest.raises(InvalidInputError, match="stand_mode"):
+        Go1(stand_mode=2)
