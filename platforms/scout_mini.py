@@ -8,7 +8,9 @@ with a :class:`PlatformError` saying what the base reported. The sender thread t
 Faults that stop motion (0x111 with zero speeds is sent while they last): e-stop, vehicle
 exception, any error bit, the RC transmitter or any mode other than CAN, stale status or motion
 feedback, V1 frames. CAN error frames are counted and reported without stopping (the base stops
-by itself when our frames do not reach it for 500 ms). A base that speaks V1 (0x151) is refused.
+by itself when our frames do not reach it for 500 ms). Control lost to standby or the RC
+transmitter is not re-selected behind the operator's back: reconnect to take it again. A base
+that speaks V1 (0x151) is refused.
 
 The codec and the simulated base are re-exported here: ``encode_motion``, ``decode_status``,
 ``ScoutStatus``, ``SimulatedScoutMini`` and friends.
