@@ -121,6 +121,7 @@ def test_estop_mid_run_stops_commanding_motion(channel):
         assert wait_for(lambda: base.state().faults == ())
         drive(base, Command(0.4), 0.06)
         assert sim.last_command == (0.4, 0.0)
+    assert sim.last_command == (0.0, 0.0)  # close() left it commanded to stop
 
 
 @pytest.mark.parametrize(
@@ -143,6 +144,7 @@ def test_error_bits_and_rc_override_stop_motion(channel, inject, code, text):
         assert text in fault.message and fault.stops_motion
         assert sim.last_command == (0.0, 0.0)
         assert sim.velocity == (0.0, 0.0)
+    assert sim.last_command == (0.0, 0.0)
 
 
 def test_can_error_frames_are_reported_without_losing_control(channel, raw):
