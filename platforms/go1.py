@@ -58,7 +58,7 @@ from .go1_sim import SimulatedGo1
 
 logger = logging.getLogger(__name__)
 
-#: Speeds below these are sent as a stand (mode 1): the dog does not walk that slowly anyway
+#: Speeds below these are sent as a stand (``stand_mode``): the dog does not walk that slowly anyway
 #: (about 0.1-0.2 m/s is the smallest speed that moves it) [m/s, rad/s].
 STAND_BELOW = (1e-3, 1e-3)
 
@@ -163,6 +163,10 @@ class Go1(Platform):
                 if self._received_at is not None:
                     return
                 time.sleep(1.0 / self.rate_hz)
+        except OSError as err:
+            link.close()
+            self._link = None
+            raise PlatformError(f"Go1: cannot send to {self.host}:{self.port}: {err}") from err
         except BaseException:
             link.close()
             self._link = None
