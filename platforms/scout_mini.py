@@ -139,6 +139,9 @@ class ScoutMini(Platform):
         self._notifier = can.Notifier(bus, [self._reader], timeout=0.02)
         try:
             self._select_can_control()
+        except can.CanError as err:
+            self._close_transport()
+            raise PlatformError(f"Scout Mini: cannot send on {self.channel}: {err}") from err
         except BaseException:
             self._close_transport()
             raise
