@@ -333,7 +333,10 @@ class FilterConfig:
     Attributes:
         robot: preset name ("scout_mini", "go1") or a :class:`RobotProfile`.
         dt: control period [s].
-        horizon: number of plan steps N.
+        horizon: number of plan steps N (of dt each).
+        blocks: lengths [steps] of the plan's piecewise-constant command blocks (move
+            blocking), summing to ``horizon``, the first one 1 (u_0 is the command sent now);
+            None = 1, 2, 3, 6, ... (the last shortened), e.g. (1, 2, 3, 6, 8) for N = 20.
         max_people: number of people K considered (nearest first).
         solver: backend name (see :func:`safety_filter.solvers.available_solvers`).
         proxemics: proxemic model settings; None = the paper preset for the robot.
@@ -345,6 +348,7 @@ class FilterConfig:
     robot: str | RobotProfile = "scout_mini"
     dt: float = 0.05
     horizon: int = 20
+    blocks: tuple[int, ...] | None = None
     max_people: int = 20
     solver: str = "daqp"
     proxemics: ProxemicParams | None = None
@@ -365,6 +369,20 @@ class FilterConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
                 raise ConfigError(f"FilterConfig.{name}: expected an integer in [{low}, {high}]")
+        if self.blocks is None:
+            from .constraints.base import default_blocks
+
+            set_(self, "blocks", default_blocks(self.horizon))
+        else:
+            try:
+                blocks = tuple(int(b) for b in self.blocks)
+            except (TypeError, ValueError) as err:
+                raise ConfigError("FilterConfig.blocks: expected a list of step counts") from err
+            if sum(blocks) != self.horizon or min(blocks) < 1 or blocks[0] != 1:
+                raise ConfigError(
+                    "FilterConfig.blocks: positive step counts summing to horizon, the first 1"
+                )
+            set_(self, "blocks", blocks)
         if not isinstance(self.solver, str):
             raise ConfigError(f"FilterConfig.solver: expected a backend name, got {self.solver!r}")
         set_(self, "time_limit", _check_number("FilterConfig", "time_limit", self.time_limit))
@@ -418,6 +436,7 @@ class FilterConfig:
         top = {
             "dt": self.dt,
             "horizon": self.horizon,
+            "blocks": self.blocks,
             "max_people": self.max_people,
             "solver": self.solver,
             "time_limit": self.time_limit,

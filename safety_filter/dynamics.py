@@ -8,8 +8,10 @@ control period dt [s]:
 
 Each step integrates the body velocity rotated by the mid-step heading,
 ``p+ = p + dt R(yaw + w dt / 2) (vx, vy)``, ``yaw+ = yaw + w dt`` (exact for w = 0, second-order
-accurate otherwise). The model is written once in casadi; casadi differentiates it, so the
-Jacobian of the predicted positions with respect to the stacked commands is exact for the model.
+accurate otherwise). The plan holds each command over a block of steps (``blocks``, lengths in
+steps; all ones = one command per step). The model is written once in casadi; casadi
+differentiates it, so the Jacobian of the predicted positions with respect to the stacked block
+commands is exact for the model.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class Rollout:
     Attributes:
         positions: (N, 2) positions after steps 1..N [m].
         yaws: (N,) headings after steps 1..N [rad].
-        jacobian: (N, 2, N*nu) d positions / d stacked commands [s].
+        jacobian: (N, 2, B*nu) d positions / d stacked block commands [s].
     """
 
     positions: NDArray[np.float64]
@@ -53,20 +55,23 @@ def _step(kinematics: Kinematics, state: ca.MX, u: ca.MX, dt: float) -> ca.MX:
 
 
 @lru_cache(maxsize=16)
-def rollout_function(kinematics: Kinematics, horizon: int, dt: float) -> ca.Function:
-    """casadi Function ``(x0 (3,), U (N*nu,)) -> (positions (2, N), yaws (1, N), J (2N, N*nu))``.
+def rollout_function(kinematics: Kinematics, blocks: tuple[int, ...], dt: float) -> ca.Function:
+    """casadi Function ``(x0 (3,), U (B*nu,)) -> (positions (2, N), yaws (1, N), J (2N, B*nu))``.
 
-    Built once per (kinematics, N, dt) and cached. Row 2k / 2k+1 of J is x / y after step k+1.
+    Built once per (kinematics, blocks, dt) and cached. Row 2k / 2k+1 of J is x / y after step
+    k+1; N = sum(blocks).
     """
     nu = 2 if kinematics == "unicycle" else 3
+    horizon = sum(blocks)
     x0 = ca.MX.sym("x0", 3)
-    stacked = ca.MX.sym("U", horizon * nu)
+    stacked = ca.MX.sym("U", len(blocks) * nu)
     state = x0
     positions, yaws = [], []
-    for k in range(horizon):
-        state = _step(kinematics, state, stacked[k * nu : (k + 1) * nu], dt)
-        positions.append(state[:2])
-        yaws.append(state[2])
+    for b, length in enumerate(blocks):
+        for _ in range(length):
+            state = _step(kinematics, state, stacked[b * nu : (b + 1) * nu], dt)
+            positions.append(state[:2])
+            yaws.append(state[2])
     flat = ca.vertcat(*positions)
     jac = ca.densify(ca.jacobian(flat, stacked))
     fun = ca.Function(
@@ -87,13 +92,14 @@ class KinematicModel:
     path): inputs are copied into fixed numpy buffers and casadi writes the outputs in place.
     """
 
-    def __init__(self, kinematics: Kinematics, horizon: int, dt: float) -> None:
+    def __init__(self, kinematics: Kinematics, blocks: tuple[int, ...], dt: float) -> None:
         self.kinematics = kinematics
-        self.horizon = horizon
+        self.blocks = tuple(int(b) for b in blocks)
+        self.horizon = sum(self.blocks)
         self.dt = dt
         self.nu = 2 if kinematics == "unicycle" else 3
-        self.function = rollout_function(kinematics, horizon, float(dt))
-        n, nvar = horizon, horizon * self.nu
+        self.function = rollout_function(kinematics, self.blocks, float(dt))
+        n, nvar = self.horizon, len(self.blocks) * self.nu
         self._x0 = np.zeros(3)
         self._u = np.zeros(nvar)
         # casadi stores matrices column-major: a C-ordered (cols, rows) buffer is its transpose.
@@ -107,7 +113,7 @@ class KinematicModel:
             self._buffer.set_res(i, memoryview(array))
 
     def rollout(self, state: NDArray[np.float64], commands: NDArray[np.float64]) -> Rollout:
-        """Positions, yaws and Jacobian for ``commands`` (N, nu) from ``state`` (x, y, yaw).
+        """Positions, yaws and Jacobian for block ``commands`` (B, nu) from ``state`` (x, y, yaw).
 
         The returned arrays are fresh copies (safe to keep).
         """
@@ -115,7 +121,7 @@ class KinematicModel:
         self._u[:] = commands.reshape(-1)
         self._eval()
         n = self.horizon
-        jacobian = self._jac_t.T.reshape(n, 2, n * self.nu)
+        jacobian = self._jac_t.T.reshape(n, 2, len(self.blocks) * self.nu)
         return Rollout(self._positions.copy(), self._yaws.copy(), jacobian)
 
 

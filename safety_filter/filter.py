@@ -95,10 +95,16 @@ class SafetyFilter:
         cfg = self.config
         self.profile: RobotProfile = cfg.profile
         self.params = cfg.proxemics
-        self.model = KinematicModel(self.profile.kinematics, cfg.horizon, cfg.dt)
-        self.builder = QPBuilder(self.profile, cfg.weights, cfg.horizon, cfg.max_people)
+        self.blocks = cfg.blocks
+        self.model = KinematicModel(self.profile.kinematics, self.blocks, cfg.dt)
+        self.builder = QPBuilder(self.profile, cfg.weights, self.blocks, cfg.max_people)
         self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
         self.smoother = CommandSmoother(self.profile, cfg.dt)
+        self.stop_model = None
+        if cfg.personalization is not None:
+            from .proxemics.personalization import RubberSheet
+
+            self.stop_model = RubberSheet.load(cfg.personalization)
         self._lower = np.asarray(self.profile.min_velocity)
         self._upper = np.asarray(self.profile.max_velocity)
         self.reset()
@@ -162,9 +168,10 @@ class SafetyFilter:
             nominal=u_nom,
             linearization=self._linearization(target),
             people=people,
+            stop_model=self.stop_model,
         )
         record.update(data=data, chosen=chosen)
-        if not data.any_active:
+        if data is None:
             self.last_problem, self.last_solution = None, None
             record.update(build_time=time.perf_counter() - start, solve_time=0.0)
             status = (
@@ -212,19 +219,26 @@ class SafetyFilter:
         return ""
 
     def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The previous plan shifted by one step, or the nominal command held."""
-        n, nu = self.config.horizon, self.profile.nu
+        """The previous plan shifted by one step (re-blocked), or the nominal command held."""
+        count, nu = len(self.blocks), self.profile.nu
         if self.last_solution is None:
-            return np.tile(target, (n, 1))
-        plan = self.last_solution[: n * nu].reshape(n, nu)
-        return np.vstack([plan[1:], plan[-1:]])
+            return np.tile(target, (count, 1))
+        plan = self.last_solution[: count * nu].reshape(count, nu)
+        steps = np.repeat(plan, self.blocks, axis=0)  # (N, nu) one command per step
+        return steps[np.minimum(self.builder.layout.starts + 1, len(steps) - 1)]
 
     def _shape(
-        self, target, status: FilterStatus, data: TickData, measured, start: float, record: dict
+        self,
+        target,
+        status: FilterStatus,
+        data: TickData | None,
+        measured,
+        start: float,
+        record: dict,
     ) -> FilterResult:
         """Smooth ``target``, check it with the braking monitor, scale down or stop if needed."""
         proposal = self.smoother.propose(target)
-        if data.any_active and not self._passes(proposal, data, measured):
+        if data is not None and not self._passes(proposal, data, measured):
             proposal, scale = self._scaled(target, data, measured)
             if proposal is None:
                 reason = "braking monitor: no shaped command keeps the stopping distance"

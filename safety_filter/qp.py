@@ -4,9 +4,9 @@
 fixed-size arrays, nearest K first, linearised motion); :class:`QPBuilder` stacks the parts' rows
 into a :class:`~.qp_problem.QPProblem` whose shapes depend only on (profile, N, K).
 
-Cost (x = [U, speed slacks, comfort slacks]):
+Cost (x = [U, speed slacks, comfort slacks], U the B block commands, L_b the block lengths):
 
-    sum_k (u_k - u_nom)^T W (u_k - u_nom) + sum_{k>=1} (u_k - u_{k-1})^T S (u_k - u_{k-1})
+    sum_b L_b (u_b - u_nom)^T W (u_b - u_nom) + sum_{b>=1} (u_b - u_{b-1})^T S (u_b - u_{b-1})
       + sum (rho_slack * slack + w_q * slack^2)
 
 The smoothness term does not tie u_0 to the executed command (ruckig shapes the output), so with
@@ -36,6 +36,7 @@ from .constraints import (
 from .constraints.base import speeding_up, translational_speed
 from .dynamics import KinematicModel
 from .proxemics.params import ProxemicParams
+from .proxemics.personalization import RubberSheet, comfortable_stop_distance
 from .proxemics.speed_field import PeopleArrays, person_fields
 from .proxemics.zones import directional_safety_distance
 from .qp_problem import QPProblem
@@ -64,10 +65,27 @@ def footprint_extent(
     return np.max(radius * np.cos(np.clip(gap - rotation, 0.0, math.pi)), axis=-1)
 
 
-def engaged_stop_distance(d_safety: NDArray[np.float64], params: ProxemicParams) -> NDArray:
-    """Stop distance for the engaged person [m]: the middle of the physical-interaction zone,
-    d_safety (1 + phi) / 2 (used until the rubber-sheet personalization is available)."""
-    return d_safety * (1.0 + params.phi) / 2.0
+def engaged_stop_distance(
+    person: Person,
+    robot_position: NDArray[np.float64],
+    d_safety: float,
+    params: ProxemicParams,
+    model: RubberSheet | None = None,
+) -> float:
+    """Where the robot stops for the engaged ``person`` [m, reference point to centroid]:
+    the rubber-sheet comfortable distance when the person's attributes allow it (or ``model``),
+    else the middle of the physical-interaction zone; never inside ``d_safety`` [m].
+
+    The robot's bearing is taken in the person's facing frame: their body heading, else their
+    motion heading, else the person is assumed to face the robot (bearing 0).
+    """
+    dx = float(robot_position[0]) - person.position[0]
+    dy = float(robot_position[1]) - person.position[1]
+    facing = person.heading
+    if facing is None and person.speed > params.heading_speed_threshold:
+        facing = math.atan2(person.velocity[1], person.velocity[0])
+    bearing = 0.0 if facing is None else math.atan2(dy, dx) - facing
+    return comfortable_stop_distance(person, bearing, d_safety, model=model, phi=params.phi)
 
 
 def _motion_alpha(away: NDArray[np.float64], heading: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -90,18 +108,20 @@ def prepare_tick(
     nominal: NDArray[np.float64],
     linearization: NDArray[np.float64],
     people: Sequence[Person],
-) -> tuple[TickData, list[int]]:
+    stop_model: RubberSheet | None = None,
+) -> tuple[TickData | None, list[int]]:
     """The tick's data for the constraint parts, and the indices into ``people`` of the slots.
 
     ``command``/``accel`` are the executed (smoothed) command and its rate of change,
-    ``measured`` the robot's measured body-frame velocity in the same axes (nu,).
+    ``measured`` the robot's measured body-frame velocity in the same axes (nu,); ``stop_model``
+    a rubber-sheet row for the engaged person's stop distance (None: chosen per person).
 
     People beyond their public zone are left out; the nearest ``people_slots`` of the rest fill
-    the slots in order of distance.
+    the slots in order of distance. With nobody left, returns ``(None, [])`` (no QP needed).
     """
-    dt, n_steps, K = model.dt, model.horizon, people_slots
-    roll = model.rollout(state, linearization)
-    offset = roll.positions - np.einsum("ndj,j->nd", roll.jacobian, linearization.reshape(-1))
+    dt, K = model.dt, people_slots
+    blocks = model.blocks
+    n_blocks = len(blocks)
     p0, yaw0 = state[:2], state[2]
 
     speed_now = max(translational_speed(command, profile), translational_speed(measured, profile))
@@ -135,6 +155,20 @@ def prepare_tick(
     candidates = np.flatnonzero(distance_all <= public)
     chosen = candidates[np.argsort(distance_all[candidates], kind="stable")][:K]
     used = len(chosen)
+    if used == 0:
+        return None, []
+
+    roll = model.rollout(state, linearization)
+    ends = np.cumsum(blocks)
+    checks = ends - 1  # indices into the step arrays (steps 1..N)
+    positions, yaws, jacobian = roll.positions[checks], roll.yaws[checks], roll.jacobian[checks]
+    offset = positions - jacobian @ linearization.reshape(-1)
+    start_positions = np.empty((n_blocks, 2))
+    start_positions[0] = p0
+    start_positions[1:] = positions[:-1]
+    start_jacobian = np.zeros_like(jacobian)
+    start_jacobian[1:] = jacobian[:-1]
+    check_times = ends * dt
 
     def slots(values: NDArray, fill: float) -> NDArray:
         out = np.full((K, *values.shape[1:]), fill, dtype=float)
@@ -155,60 +189,56 @@ def prepare_tick(
     d_safety = slots(d_safety_all, params.r_p + params.robot_size)
     extra = slots(extra_all, 0.0)
 
-    # --- along the horizon ---------------------------------------------------------------
-    steps = np.arange(1, n_steps + 1) * dt
-    predicted = position[:, None, :] + velocity[:, None, :] * steps[None, :, None]  # (K, N, 2)
-    away = roll.positions[None] - predicted
+    # --- at the check steps along the horizon ----------------------------------------------
+    predicted = (
+        position[:, None, :] + velocity[:, None, :] * check_times[None, :, None]
+    )  # (K, B, 2)
+    away = positions[None] - predicted
     alpha_pred = _motion_alpha(away, heading)
     speed = np.hypot(velocity[:, 0], velocity[:, 1])
     d_safety_pred = np.asarray(
         directional_safety_distance(speed[:, None], alpha_pred, params, r_bbox[:, None]),
         dtype=float,
     )
-    bearing_pred = _wrap(np.arctan2(-away[..., 1], -away[..., 0]) - roll.yaws[None])
+    bearing_pred = _wrap(np.arctan2(-away[..., 1], -away[..., 0]) - yaws[None])
     extra_pred = np.maximum(
         footprint_extent(profile, bearing_pred, rotation) - params.robot_size, 0
     )
     required = d_safety + extra
     required_pred = d_safety_pred + extra_pred
     if engaged.any():
-        target = np.maximum(engaged_stop_distance(d_safety, params), required)
+        target = required.copy()
+        for slot in np.flatnonzero(engaged):
+            person = people[chosen[slot]]
+            stop = engaged_stop_distance(person, p0, float(d_safety[slot]), params, stop_model)
+            target[slot] = max(stop, required[slot])
         required = np.where(engaged, target, required)
         required_pred = np.where(
             engaged[:, None], np.maximum(required_pred, target[:, None]), required_pred
         )
     margin = np.where(active, distance - required, _FAR)
 
-    # --- speed-limit field at the start of each step (current people, paper Eq. 3) ----------
-    starts = np.vstack([p0[None], roll.positions[:-1]])
-    if used:
-        chosen_arrays = PeopleArrays(
-            arrays.position[chosen],
-            arrays.velocity[chosen],
-            arrays.heading[chosen],
-            arrays.r_bbox[chosen],
-        )
-        value, gradient, d_field = person_fields(starts, chosen_arrays, params)
-        to_person = np.hypot(
-            starts[:, None, 0] - chosen_arrays.position[:, 0],
-            starts[:, None, 1] - chosen_arrays.position[:, 1],
-        )
-        inside = to_person <= d_field
-        value = np.where(inside, 0.0, value)
-        gradient = np.where(inside[..., None], 0.0, gradient)
-        binding = np.argmin(value, axis=1)
-        rows = np.arange(n_steps)
-        field_value = value[rows, binding]
-        field_gradient = gradient[rows, binding]
-    else:
-        field_value = np.full(n_steps, params.amplitude)
-        field_gradient = np.zeros((n_steps, 2))
-
-    any_active = used > 0
-    if any_active:
-        speed_bound = min(profile.max_speed, max(nominal_speed, speed_now))
-    else:
-        speed_bound, yaw_bound = profile.max_speed, math.inf
+    # --- speed-limit field where each block starts (current people, paper Eq. 3) -----------
+    starts = start_positions
+    chosen_arrays = PeopleArrays(
+        arrays.position[chosen],
+        arrays.velocity[chosen],
+        arrays.heading[chosen],
+        arrays.r_bbox[chosen],
+    )
+    value, gradient, d_field = person_fields(starts, chosen_arrays, params)
+    to_person = np.hypot(
+        starts[:, None, 0] - chosen_arrays.position[:, 0],
+        starts[:, None, 1] - chosen_arrays.position[:, 1],
+    )
+    inside = to_person <= d_field
+    value = np.where(inside, 0.0, value)
+    gradient = np.where(inside[..., None], 0.0, gradient)
+    binding = np.argmin(value, axis=1)
+    rows = np.arange(n_blocks)
+    field_value = value[rows, binding]
+    field_gradient = gradient[rows, binding]
+    speed_bound = min(profile.max_speed, max(nominal_speed, speed_now))
     data = TickData(
         profile=profile,
         params=params,
@@ -218,10 +248,13 @@ def prepare_tick(
         accel=accel,
         nominal=nominal,
         linearization=linearization,
-        positions=roll.positions,
-        yaws=roll.yaws,
-        jacobian=roll.jacobian,
+        positions=positions,
+        yaws=yaws,
+        jacobian=jacobian,
         offset=offset,
+        start_positions=start_positions,
+        start_jacobian=start_jacobian,
+        check_times=check_times,
         active=active,
         engaged=engaged,
         person_position=position,
@@ -236,7 +269,6 @@ def prepare_tick(
         d_safety_pred=d_safety_pred,
         field_value=field_value,
         field_gradient=field_gradient,
-        any_active=any_active,
         speed_bound=speed_bound,
         yaw_bound=yaw_bound,
         rotation=rotation,
@@ -248,10 +280,12 @@ def prepare_tick(
 class QPBuilder:
     """Fixed-shape QP for one (profile, N, K): P is constant, the rest is rewritten each tick."""
 
-    def __init__(self, profile: RobotProfile, weights: Weights, horizon: int, people: int) -> None:
+    def __init__(
+        self, profile: RobotProfile, weights: Weights, blocks: tuple[int, ...], people: int
+    ) -> None:
         self.profile = profile
         self.weights = weights
-        self.layout = Layout(horizon=horizon, nu=profile.nu, people=people)
+        self.layout = Layout(blocks=tuple(blocks), nu=profile.nu, people=people)
         lay = self.layout
         self.parts = [
             Braking(lay),
@@ -285,12 +319,13 @@ class QPBuilder:
             if lay.nu == 2
             else [w.smooth_speed, w.smooth_speed, w.smooth_turn]
         )
-        track = np.tile(per_axis_track, lay.horizon)
+        lengths = np.repeat(np.asarray(lay.blocks, dtype=float), lay.nu)
+        track = np.tile(per_axis_track, lay.n_blocks) * lengths
         n_cmd = lay.n_commands
         P = np.zeros((lay.n, lay.n))
         P[:n_cmd, :n_cmd] = 2.0 * np.diag(track)
         smooth = np.diag(per_axis_smooth)
-        for k in range(1, lay.horizon):
+        for k in range(1, lay.n_blocks):
             a, b = lay.command(k - 1), lay.command(k)
             P[a, a] += 2 * smooth
             P[b, b] += 2 * smooth
@@ -304,7 +339,7 @@ class QPBuilder:
         lay, w = self.layout, self.weights
         n_cmd = lay.n_commands
         q = np.empty(lay.n)
-        q[:n_cmd] = -2.0 * self._track * np.tile(data.nominal, lay.horizon)
+        q[:n_cmd] = -2.0 * self._track * np.tile(data.nominal, lay.n_blocks)
         q[lay.speed_slack] = w.speed_cap
         q[lay.comfort_slack] = w.comfort
         G = np.empty((self.m, lay.n))

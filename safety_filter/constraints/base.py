@@ -1,15 +1,16 @@
 """What every constraint part sees each tick, and the interface a part implements.
 
-Decision variables x = [U (N*nu), speed-cap slacks (N), comfort slacks (K)], U the stacked body
-frame commands u_0..u_{N-1}. A part owns a fixed block of rows of G x <= h; each tick it writes the
-values of its block in place (fixed shape; rows that do not apply become always-true filler rows
-``0 x <= FILLER``).
+Decision variables x = [U (B*nu), speed-cap slacks (B), comfort slack (1)], U the stacked body
+frame commands of the B blocks of the plan (:class:`Layout`). A part owns a fixed block of rows
+of G x <= h; each tick it writes the values of its block in place (fixed shape; rows that do not
+apply become always-true filler rows ``0 x <= FILLER``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,43 +23,79 @@ from ..proxemics.params import ProxemicParams
 FILLER: float = 1e6
 
 
-@dataclass
+def default_blocks(horizon: int) -> tuple[int, ...]:
+    """Lengths [steps] of the piecewise-constant command blocks over ``horizon`` steps:
+    1, 2, 3, 6, 12, ... (the last one shortened), e.g. (1, 2, 3, 6, 8) for N = 20."""
+    lengths: list[int] = []
+    size = 1
+    while sum(lengths) < horizon:
+        lengths.append(min(size, horizon - sum(lengths)))
+        size = size + 1 if size < 3 else 2 * size
+    return tuple(lengths)
+
+
+@dataclass(frozen=True)
 class Layout:
     """Column layout of x and the problem's sizes.
 
+    The plan holds the command constant over blocks of steps (move blocking): block b covers
+    ``blocks[b]`` control periods. The first block is one period long: u_0 is the command sent
+    now. Position constraints are checked at the end of each block.
+
     Attributes:
-        horizon: N steps. nu: command axes. people: K person slots.
+        blocks: block lengths [steps], summing to the horizon N. nu: command axes.
+        people: K person slots.
     """
 
-    horizon: int
+    blocks: tuple[int, ...]
     nu: int
     people: int
 
     @property
+    def horizon(self) -> int:
+        """N steps."""
+        return sum(self.blocks)
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of command blocks B (= number of check points)."""
+        return len(self.blocks)
+
+    @cached_property
+    def starts(self) -> NDArray[np.int_]:
+        """(B,) step index at which each block starts (0 for u_0)."""
+        return np.concatenate([[0], np.cumsum(self.blocks)[:-1]]).astype(int)
+
+    @cached_property
+    def ends(self) -> NDArray[np.int_]:
+        """(B,) number of steps done at the end of each block (the check steps, 1..N)."""
+        return np.cumsum(self.blocks).astype(int)
+
+    @property
     def n_commands(self) -> int:
-        """Columns of U."""
-        return self.horizon * self.nu
+        """Columns of U (B blocks x nu)."""
+        return self.n_blocks * self.nu
 
     @property
     def speed_slack(self) -> slice:
-        """Columns of the speed-cap slacks (one per step)."""
+        """Columns of the speed-cap slacks (one per block)."""
         start = self.n_commands
-        return slice(start, start + self.horizon)
+        return slice(start, start + self.n_blocks)
 
     @property
     def comfort_slack(self) -> slice:
-        """Columns of the comfort slacks (one per person slot)."""
-        start = self.n_commands + self.horizon
-        return slice(start, start + self.people)
+        """Column of the comfort slack (one, shared by every person: the deepest intrusion)."""
+        start = self.n_commands + self.n_blocks
+        return slice(start, start + 1)
 
     @property
     def n(self) -> int:
         """Number of variables."""
-        return self.n_commands + self.horizon + self.people
+        return self.n_commands + self.n_blocks + 1
 
-    def command(self, k: int) -> slice:
-        """Columns of u_k."""
-        return slice(k * self.nu, (k + 1) * self.nu)
+    def command(self, b: int) -> slice:
+        """Columns of block b's command."""
+        return slice(b * self.nu, (b + 1) * self.nu)
 
 
 @dataclass
@@ -72,25 +109,27 @@ class TickData:
         command: (nu,) the command being executed (smoothed output of the last tick).
         accel: (nu,) its rate of change [m/s^2, rad/s^2].
         nominal: (nu,) the nominal command, body frame.
-        linearization: (N, nu) the command sequence the model is linearised around.
-        positions: (N, 2) predicted positions after steps 1..N along ``linearization`` [m].
-        yaws: (N,) predicted headings [rad].
-        jacobian: (N, 2, N*nu) d positions / d U [s].
-        offset: (N, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m].
+        linearization: (B, nu) the block commands the model is linearised around.
+        positions: (B, 2) predicted positions at the check steps (block ends) [m].
+        yaws: (B,) predicted headings there [rad].
+        jacobian: (B, 2, B*nu) d positions / d U there [s].
+        offset: (B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m].
+        start_positions: (B, 2) predicted positions where each block starts (row 0: now) [m].
+        start_jacobian: (B, 2, B*nu) their Jacobian (row 0: zero) [s].
+        check_times: (B,) time of each check step from now [s].
         active: (K,) slot holds a considered person. engaged: (K,) the interaction target.
         person_position: (K, 2) [m]. person_velocity: (K, 2) [m/s].
-        predicted: (K, N, 2) person positions at steps 1..N, constant velocity [m].
+        predicted: (K, B, 2) person positions at the check steps, constant velocity [m].
         distance: (K,) current distance from the robot's reference point [m].
         bearing: (K,) direction of the person in the body frame [rad].
         d_safety: (K,) direction-dependent safety distance towards the robot now [m] (Eq. 1).
         required: (K,) distance the robot must keep now [m]: d_safety plus the footprint beyond
             robot_size (for the engaged person: the stop target, never less).
         margin: (K,) distance - required [m] (<= 0: the person is already inside).
-        required_pred: (K, N) required distance at steps 1..N [m].
-        d_safety_pred: (K, N) safety distance at steps 1..N [m].
-        field_value: (N,) speed-limit field at the positions where u_0..u_{N-1} start [m/s].
-        field_gradient: (N, 2) its gradient [1/s].
-        any_active: some slot is active.
+        required_pred: (K, B) required distance at the check steps [m].
+        d_safety_pred: (K, B) safety distance at the check steps [m].
+        field_value: (B,) speed-limit field where each block starts [m/s].
+        field_gradient: (B, 2) its gradient [1/s].
         speed_bound: V, the largest translational speed u_0 may have [m/s].
         yaw_bound: the largest |yaw rate| u_0 may have [rad/s].
         rotation: heading change the braking rows allow for while stopping [rad].
@@ -109,6 +148,9 @@ class TickData:
     yaws: NDArray[np.float64]
     jacobian: NDArray[np.float64]
     offset: NDArray[np.float64]
+    start_positions: NDArray[np.float64]
+    start_jacobian: NDArray[np.float64]
+    check_times: NDArray[np.float64]
     active: NDArray[np.bool_]
     engaged: NDArray[np.bool_]
     person_position: NDArray[np.float64]
@@ -123,7 +165,6 @@ class TickData:
     d_safety_pred: NDArray[np.float64]
     field_value: NDArray[np.float64]
     field_gradient: NDArray[np.float64]
-    any_active: bool
     speed_bound: float
     yaw_bound: float
     rotation: float
@@ -156,11 +197,18 @@ class ConstraintPart:
         raise NotImplementedError
 
 
-def lower_triangular_steps(layout: Layout) -> NDArray[np.bool_]:
-    """(N, N*nu) mask: position after step k+1 depends on u_0..u_k."""
-    steps = np.arange(layout.horizon)
-    column_step = np.repeat(steps, layout.nu)
-    return column_step[None, :] <= steps[:, None]
+def check_dependency(layout: Layout) -> NDArray[np.bool_]:
+    """(B, B*nu) mask: the position at the end of block c depends on blocks 0..c."""
+    blocks = np.arange(layout.n_blocks)
+    column_block = np.repeat(blocks, layout.nu)
+    return column_block[None, :] <= blocks[:, None]
+
+
+def start_dependency(layout: Layout) -> NDArray[np.bool_]:
+    """(B, B*nu) mask: the position where block b starts depends on blocks 0..b-1."""
+    blocks = np.arange(layout.n_blocks)
+    column_block = np.repeat(blocks, layout.nu)
+    return column_block[None, :] < blocks[:, None]
 
 
 def translational_speed(command: NDArray[np.float64], profile: RobotProfile) -> float:

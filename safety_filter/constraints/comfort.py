@@ -1,9 +1,14 @@
 """Soft comfort-zone preference: keep out of each person's near-social zone (paper section 3.1).
 
 The paper's robot stays in the middle social zone for non-physical interaction, i.e. outside
-d_safety * phi^2. For person i and step k, with the half-plane normal of :mod:`.separation`:
+d_safety * phi^2. For person i and check step k, with the half-plane normal of
+:mod:`.separation`:
 
-    n_ik . (p_k - q_ik) >= R_ik - tau_i,     tau_i >= 0 penalised (L1 + small quadratic)
+    n_ik . (p_k - q_ik) >= R_ik - tau,     tau >= 0 penalised (L1 + small quadratic)
+
+One slack tau for everybody: the cost sees the deepest intrusion into anyone's comfort zone
+(a per-person slack doubles the dual active-set iterations for a crowd, measured: ~4x solve
+time with K = 20).
 
 R_ik = d_safety_ik * phi^2 plus the footprint beyond robot_size, but never more than the current
 distance: a robot already inside someone's comfort zone is asked not to go deeper, not to flee.
@@ -15,30 +20,29 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import FILLER, ConstraintPart, TickData, lower_triangular_steps
+from .base import FILLER, ConstraintPart, TickData, check_dependency
 
 
 class Comfort(ConstraintPart):
-    """K x N rows, person-major, one slack per person."""
+    """K x B rows, person-major, one shared slack."""
 
     name = "comfort"
     hard = False
 
     def rows(self) -> int:
-        return self.layout.people * self.layout.horizon
+        return self.layout.people * self.layout.n_blocks
 
     def pattern(self) -> NDArray[np.bool_]:
         lay = self.layout
-        mask = np.zeros((lay.people, lay.horizon, lay.n), dtype=bool)
-        mask[:, :, : lay.n_commands] = lower_triangular_steps(lay)[None]
-        for i in range(lay.people):
-            mask[i, :, lay.comfort_slack.start + i] = True
+        mask = np.zeros((lay.people, lay.n_blocks, lay.n), dtype=bool)
+        mask[:, :, : lay.n_commands] = check_dependency(lay)[None]
+        mask[:, :, lay.comfort_slack] = True
         return mask.reshape(self.rows(), lay.n)
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         lay = self.layout
         n_cmd = lay.n_commands
-        block = G.reshape(lay.people, lay.horizon, lay.n)
+        block = G.reshape(lay.people, lay.n_blocks, lay.n)
         away = data.positions[None, :, :] - data.predicted
         normal = away / np.maximum(np.hypot(away[..., 0], away[..., 1]), 1e-9)[..., None]
         footprint = data.required_pred - data.d_safety_pred
@@ -49,6 +53,5 @@ class Comfort(ConstraintPart):
         block[:] = 0.0
         coeff = np.einsum("knd,ndj->knj", normal, data.jacobian)
         block[:, :, :n_cmd] = np.where(keep[..., None], -coeff, 0.0)
-        slack = np.arange(lay.people)
-        block[slack, :, lay.comfort_slack.start + slack] = np.where(keep, -1.0, 0.0)
+        block[:, :, lay.comfort_slack.start] = np.where(keep, -1.0, 0.0)
         h[:] = np.where(keep, rhs, FILLER).reshape(-1)

@@ -4,9 +4,10 @@
   u_0's yaw rate is bounded by ``yaw_bound`` (the braking rows assume it) and its translational
   speed by ``speed_bound`` V (the oblique braking bound assumes |v_0| <= V): a box for the
   unicycle, an inscribed octagon (rows here) for the holonomic robot.
-- Rows: |u_k - u_{k-1}| <= a_max dt per axis for k = 1..N-1 (the plan is drivable). u_0 itself is
-  not rate-limited here: the ruckig smoothing shapes it, and the braking rows use the executed
-  command's acceleration.
+- Rows: |u_b - u_{b-1}| <= a_max dt (L_{b-1} + L_b) / 2 per axis between successive command
+  blocks (L: block lengths in steps; the plan is drivable). u_0 itself is not rate-limited
+  here: the ruckig smoothing shapes it, and the braking rows use the executed command's
+  acceleration.
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ def fill_bounds(
     """Write the variable bounds of this tick into ``lb``, ``ub`` (n,)."""
     profile = data.profile
     n_cmd, nu = layout.n_commands, layout.nu
-    lb[:n_cmd] = np.tile(profile.min_velocity, layout.horizon)
-    ub[:n_cmd] = np.tile(profile.max_velocity, layout.horizon)
+    lb[:n_cmd] = np.tile(profile.min_velocity, layout.n_blocks)
+    ub[:n_cmd] = np.tile(profile.max_velocity, layout.n_blocks)
     lb[n_cmd:] = 0.0
     ub[n_cmd:] = FILLER
     yaw = nu - 1
@@ -40,7 +41,7 @@ def fill_bounds(
 
 
 class Acceleration(ConstraintPart):
-    """2 nu (N-1) rows: +-(u_k - u_{k-1}) <= a_max dt."""
+    """2 nu (B-1) rows: +-(u_b - u_{b-1}) <= a_max dt (L_{b-1} + L_b) / 2."""
 
     name = "acceleration"
     hard = True
@@ -50,11 +51,11 @@ class Acceleration(ConstraintPart):
         self._fixed = self._matrix()
 
     def rows(self) -> int:
-        return 2 * self.layout.nu * (self.layout.horizon - 1)
+        return 2 * self.layout.nu * (self.layout.n_blocks - 1)
 
     def _matrix(self) -> NDArray[np.float64]:
         lay = self.layout
-        steps, nu = lay.horizon - 1, lay.nu
+        steps, nu = lay.n_blocks - 1, lay.nu
         diff = np.zeros((steps, nu, lay.n))
         for k in range(steps):
             diff[k, :, lay.command(k + 1)] = np.eye(nu)
@@ -67,8 +68,10 @@ class Acceleration(ConstraintPart):
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         G[:] = self._fixed
-        step = np.asarray(data.profile.max_acceleration) * data.dt
-        h[:] = np.tile(step, 2 * (self.layout.horizon - 1))
+        lengths = np.asarray(self.layout.blocks, dtype=float)
+        gaps = (lengths[:-1] + lengths[1:]) / 2 * data.dt  # (B-1,) [s]
+        step = gaps[:, None] * np.asarray(data.profile.max_acceleration)[None, :]
+        h[:] = np.tile(step.reshape(-1), 2)
 
 
 class SpeedBound(ConstraintPart):

@@ -1,7 +1,7 @@
 """Hard separation: a half-plane per person and step, a convex inner approximation of the disc.
 
-For person i and step k (1..N), with n_ik the unit vector from the person's predicted position
-q_ik to the robot's linearisation point p̄_k:
+For person i and check step k (the end of each command block), with n_ik the unit vector from
+the person's predicted position q_ik to the robot's linearisation point p̄_k:
 
     n_ik . (p_k - q_ik) >= D_ik        p_k = offset_k + J_k U   (linearised model)
 
@@ -17,34 +17,34 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import FILLER, ConstraintPart, TickData, lower_triangular_steps
+from .base import FILLER, ConstraintPart, TickData, check_dependency
 
 
 class Separation(ConstraintPart):
-    """K x N rows: person-major (row i*N + k is person i at step k+1)."""
+    """K x B rows: person-major (row i*B + c is person i at the end of block c)."""
 
     name = "separation"
     hard = True
 
     def rows(self) -> int:
-        return self.layout.people * self.layout.horizon
+        return self.layout.people * self.layout.n_blocks
 
     def pattern(self) -> NDArray[np.bool_]:
         lay = self.layout
         mask = np.zeros((self.rows(), lay.n), dtype=bool)
-        mask[:, : lay.n_commands] = np.tile(lower_triangular_steps(lay), (lay.people, 1))
+        mask[:, : lay.n_commands] = np.tile(check_dependency(lay), (lay.people, 1))
         return mask
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         lay = self.layout
-        n_steps, n_cmd = lay.horizon, lay.n_commands
+        n_cmd = lay.n_commands
         away = data.positions[None, :, :] - data.predicted  # (K, N, 2)
         norm = np.hypot(away[..., 0], away[..., 1])
         normal = away / np.maximum(norm, 1e-9)[..., None]
         coeff = np.einsum("knd,ndj->knj", normal, data.jacobian)  # (K, N, N*nu)
         rhs = np.einsum("knd,knd->kn", normal, data.offset[None] - data.predicted)
         rhs -= data.required_pred
-        horizon_time = n_steps * data.dt
+        horizon_time = lay.horizon * data.dt
         reach = (data.profile.max_speed + np.hypot(*data.person_velocity.T)) * horizon_time
         keep = data.active & (data.margin > 0) & (data.margin < reach)
         keep = keep[:, None] & (rhs >= 0.0)

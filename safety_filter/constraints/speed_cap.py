@@ -1,10 +1,10 @@
 """Soft speed cap: the robot's speed stays under the Gaussian speed-limit field (paper Eq. 3).
 
 The field f (minimum over people, 0 inside a safety zone) is linearised along the plan at the
-point where step k starts, f(p_k) ~ f(p̄_k) + grad f(p̄_k) . (p_k - p̄_k), with p_0 measured
-(exact) and p_k = offset_k + J_k U for k >= 1. The speed disc |v_k| <= f is replaced by an inner
-polygon: v_k <= f and -v_k <= f for a unicycle; 8 directions with apothem f cos(pi/8) for a
-holonomic robot. Every row of step k shares a slack sigma_k >= 0 with an L1 penalty.
+point where command block b starts, f(p_b) ~ f(p̄_b) + grad f(p̄_b) . (p_b - p̄_b), with p_0
+measured (exact) and p_b linear in U for b >= 1. The speed disc |v_b| <= f is replaced by an
+inner polygon: v_b <= f and -v_b <= f for a unicycle; 8 directions with apothem f cos(pi/8) for
+a holonomic robot. Every row of block b shares a slack sigma_b >= 0 with an L1 penalty.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import FILLER, ConstraintPart, TickData, lower_triangular_steps
+from .base import ConstraintPart, TickData, start_dependency
 
 HOLONOMIC_DIRECTIONS = 8
 
 
 class SpeedCap(ConstraintPart):
-    """M x N rows (M = 2 unicycle, 8 holonomic), step-major (row k*M + m)."""
+    """M x B rows (M = 2 unicycle, 8 holonomic), block-major (row b*M + m)."""
 
     name = "speed_cap"
     hard = False
@@ -40,41 +40,28 @@ class SpeedCap(ConstraintPart):
     def _static_block(self) -> NDArray[np.float64]:
         """The tick-independent entries: velocity directions of u_k and the slack -sigma_k."""
         lay = self.layout
-        block = np.zeros((lay.horizon, self.per_step, lay.n))
+        block = np.zeros((lay.n_blocks, self.per_step, lay.n))
         width = self.directions.shape[1]
-        for k in range(lay.horizon):
+        for k in range(lay.n_blocks):
             block[k, :, k * lay.nu : k * lay.nu + width] = self.directions
             block[k, :, lay.speed_slack.start + k] = -1.0
         return block
 
     def rows(self) -> int:
-        return self.per_step * self.layout.horizon
-
-    def _start_jacobian_mask(self) -> NDArray[np.bool_]:
-        lay = self.layout
-        # Step k starts at p_k, which depends on u_0..u_{k-1}; p_0 depends on nothing.
-        mask = np.zeros((lay.horizon, lay.n_commands), dtype=bool)
-        mask[1:] = lower_triangular_steps(lay)[:-1]
-        return mask
+        return self.per_step * self.layout.n_blocks
 
     def pattern(self) -> NDArray[np.bool_]:
         lay = self.layout
         mask = self._static != 0.0
-        mask[:, :, : lay.n_commands] |= self._start_jacobian_mask()[:, None, :]
+        mask[:, :, : lay.n_commands] |= start_dependency(lay)[:, None, :]
         return mask.reshape(self.rows(), lay.n)
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         lay = self.layout
-        n_steps, n_cmd = lay.horizon, lay.n_commands
-        block = G.reshape(n_steps, self.per_step, lay.n)
-        if not data.any_active:
-            block[:] = 0.0
-            h[:] = FILLER
-            return
+        n_cmd = lay.n_commands
+        block = G.reshape(lay.n_blocks, self.per_step, lay.n)
         block[:] = self._static
-        start_jac = np.zeros((n_steps, 2, n_cmd))
-        start_jac[1:] = data.jacobian[:-1]
-        grad_j = np.einsum("kd,kdj->kj", data.field_gradient, start_jac)  # (N, N*nu)
+        grad_j = np.einsum("kd,kdj->kj", data.field_gradient, data.start_jacobian)  # (B, B*nu)
         grad_j *= self.shrink
         block[:, :, :n_cmd] -= grad_j[:, None, :]
         ubar = data.linearization.reshape(-1)
