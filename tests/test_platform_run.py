@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import math
+import socket
 import threading
 import time
+import uuid
 
 import numpy as np
 import pytest
@@ -96,3 +98,19 @@ def test_platform_base_maps_odometry_into_the_scenario_frame(start_yaw):
     assert state.position == pytest.approx((1.0 + ahead[0], 2.0 + ahead[1]))
     assert state.velocity == pytest.approx((0.5 * ahead[0], 0.5 * ahead[1]))
     assert state.yaw_rate == 0.1
+
+
+def test_real_platforms_without_a_robot_fail_cleanly(capsys):
+    channel = f"run-{uuid.uuid4().hex}"
+    args = ["run", "--scenario", "crossing", "--platform"]
+    assert main([*args, "scout-mini", "--channel", channel, "--interface", "virtual"]) == 2
+    assert "CAN control not confirmed" in capsys.readouterr().err
+    mute = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    mute.bind(("127.0.0.1", 0))
+    try:
+        port = str(mute.getsockname()[1])
+        go1 = ["go1", "--host", "127.0.0.1", "--port", port, "--local-port", "0"]
+        assert main([*args, *go1]) == 2
+    finally:
+        mute.close()
+    assert "no HighState" in capsys.readouterr().err

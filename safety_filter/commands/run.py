@@ -137,7 +137,7 @@ class PlatformBase:
         )
 
 
-def _platform(name: str, profile: Any, args: argparse.Namespace, stack: ExitStack):
+def _platform(name: str, profile: Any, connection: dict[str, Any], stack: ExitStack):
     """The platform client for ``name`` (starting the simulated robot it talks to)."""
     limits = limits_of(profile)
     if name == "go1-sim":
@@ -148,14 +148,14 @@ def _platform(name: str, profile: Any, args: argparse.Namespace, stack: ExitStac
     if name == "go1":
         from platforms.go1 import Go1
 
-        return Go1(args.host, args.port, args.local_port, limits=limits)
+        return Go1(**connection, limits=limits)
     from platforms.scout_mini import ScoutMini, SimulatedScoutMini
 
     if name == "scout-mini-sim":
         channel = f"safety-filter-run-{os.getpid()}-{time.monotonic_ns()}"
         stack.enter_context(SimulatedScoutMini(channel))
         return ScoutMini(channel, "virtual", limits=limits)
-    return ScoutMini(args.channel, args.interface, limits=limits)
+    return ScoutMini(**connection, limits=limits)
 
 
 def run_on_platform(
@@ -167,10 +167,15 @@ def run_on_platform(
     people_file: Path | None = None,
     log_path: Path | None = None,
     settle: bool = True,
-    options: argparse.Namespace | None = None,
+    connection: dict[str, Any] | None = None,
 ):
     """Run ``scenario`` through the filter to the platform ``platform_name`` (see the module
-    docstring) and return ``(SimResult, PlatformBase)``; the robot is stopped on return."""
+    docstring) and return ``(SimResult, PlatformBase)``; the robot is stopped on return.
+
+    ``connection`` holds the real robot's client arguments (``host``, ``port``, ``local_port``
+    of :class:`platforms.go1.Go1`; ``channel``, ``interface`` of
+    :class:`platforms.scout_mini.ScoutMini`); the simulated robots need none.
+    """
     from ..sim import SCENARIOS, Perception, PerceptionSettings, Simulation
     from ..sim.scenarios import SETTLE_TIME, ScenarioContext, Settled, make_filter
 
@@ -199,7 +204,7 @@ def run_on_platform(
         else None
     )
     with ExitStack() as stack:
-        platform = _platform(platform_name, profile, options or argparse.Namespace(), stack)
+        platform = _platform(platform_name, profile, dict(connection or {}), stack)
         stack.enter_context(platform)
         base = PlatformBase(platform, setup.robot)
         simulation = Simulation(
@@ -227,6 +232,12 @@ def run_on_platform(
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.platform == "go1":
+        connection = {"host": args.host, "port": args.port, "local_port": args.local_port}
+    elif args.platform == "scout-mini":
+        connection = {"channel": args.channel, "interface": args.interface}
+    else:
+        connection = {}
     result, base = run_on_platform(
         args.scenario,
         args.platform,
@@ -235,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
         people_file=args.people_file,
         log_path=args.log,
         settle=not args.no_settle,
-        options=args,
+        connection=connection,
     )
     if base.faults:
         seen = ", ".join(f"{code} ({count} ticks)" for code, count in sorted(base.faults.items()))
