@@ -240,3 +240,56 @@ class CasadiConic(Backend):
             Multipliers(lam_a, lam_x),
             int(iterations) if isinstance(iterations, (int, float)) else -1,
         )
+
+
+# --- the filter's own backends, persistent --------------------------------------------------
+
+
+@dataclass
+class FilterBackend(Backend):
+    """A backend of ``safety_filter.solvers`` exactly as the filter runs it: made by
+    ``make_backend(backend, **settings)``, set up once per tick sequence, then
+    ``solve(problem, warm_start=previous x)`` each tick (the backend updates its data in place).
+
+    ``polishing`` (OSQP only) overrides the backend's polishing after set-up, through the OSQP
+    object the backend holds, for the "polishing off" comparison.
+    """
+
+    backend: str = ""
+    polishing: bool | None = None
+    _solver: Any = None
+    _warm: NDArray[np.float64] | None = None
+
+    def reset(self, problem: QPProblem) -> None:
+        from safety_filter.solvers import make_backend
+
+        self._solver = make_backend(self.backend, **self.settings)
+        self._solver.setup(problem)
+        if self.polishing is not None:
+            self._solver._solver.update_settings(polishing=self.polishing)
+        self._warm = None
+
+    def solve(self, prepared: Any) -> Any:
+        from qpsolvers.exceptions import QPError
+
+        from safety_filter.exceptions import SafetyFilterError
+
+        try:
+            return self._solver.solve(prepared, warm_start=self._warm)
+        except (SafetyFilterError, QPError) as err:  # the backend broke its "never raises"
+            return err
+
+    def answer(self, raw: Any, problem: QPProblem) -> Answer:
+        if isinstance(raw, Exception):
+            self._warm = None
+            return Answer(None, False, f"raised {raw!r}", None)
+        found = bool(raw.status.ok)
+        x = None if raw.x is None else np.asarray(raw.x, dtype=float)
+        self._warm = x
+        multipliers = None
+        lam = raw.extras.get("lam") if isinstance(raw.extras, dict) else None
+        if lam is not None and len(lam) == problem.n + problem.m:  # DAQP: [bounds; G rows]
+            lam = np.asarray(lam, dtype=float)
+            multipliers = Multipliers(lam[problem.n :], lam[: problem.n])
+        status = f"{raw.status.value} ({raw.raw_status})"
+        return Answer(x, found, status, multipliers, int(raw.iterations))

@@ -1,9 +1,19 @@
 """Which backends a run can time, by name, built from what is installed.
 
-Names: ``qpsolvers:<solver>`` (cold, every solver in ``qpsolvers.available_solvers``),
-``casadi:<plugin>`` (persistent ``casadi.conic``), ``native:<backend>`` (the filter's own
-persistent backends from ``safety_filter.solvers``). A preset other than "mid" (the accuracy the
-checks demand) is appended in brackets, e.g. ``qpsolvers:osqp[default]``.
+Names:
+
+- ``qpsolvers:<solver>``: cold ``qpsolvers.solve_problem``, every installed solver, at the
+  accuracy preset (qpbenchmark's settings);
+- ``casadi:<plugin>``: persistent ``casadi.conic`` with that plugin, at the preset;
+- ``filter:<backend>``: the filter's own backends from ``safety_filter.solvers``, persistent,
+  with the settings the filter uses (``filter:osqp[no-polish]``: the same with polishing off);
+- ``tick:<backend>``: the whole ``SafetyFilter.step`` with that backend (see
+  :mod:`whole_tick`).
+
+A preset other than "mid" (the accuracy the checks demand) is appended in brackets, e.g.
+``qpsolvers:osqp[default]``. The filter's ``qpsolvers:<solver>`` backends are left out of the
+``filter:`` and ``tick:`` families except for the active-set solvers below: they are the same
+cold call as ``qpsolvers:<solver>`` with the solver's default settings.
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ from backends import (
     PRESETS,
     Backend,
     CasadiConic,
+    FilterBackend,
     QpsolversCold,
     casadi_options,
     qpsolvers_settings,
@@ -64,6 +75,42 @@ def casadi_backends(presets: list[str]) -> dict[str, Callable[[], Backend]]:
     return found
 
 
+#: The filter's qpsolvers backends kept in the filter: and tick: families (exact active sets).
+FILTER_QPSOLVERS = ("qpsolvers:daqp", "qpsolvers:quadprog")
+
+
+def filter_backend_names() -> list[str]:
+    """The filter's backends benchmarked as ``filter:`` and ``tick:`` (see the module doc)."""
+    from safety_filter.solvers import available_solvers
+
+    return [
+        name
+        for name in available_solvers()
+        if not name.startswith("qpsolvers:") or name in FILTER_QPSOLVERS
+    ]
+
+
+def filter_backends() -> dict[str, Callable[[], Backend]]:
+    """The filter's own backends as the filter runs them, plus OSQP without polishing."""
+    found: dict[str, Callable[[], Backend]] = {}
+    variants = [(name, None) for name in filter_backend_names()]
+    if "osqp" in filter_backend_names():
+        variants.append(("osqp", False))
+    for backend, polishing in variants:
+        name = f"filter:{backend}" + ("[no-polish]" if polishing is False else "")
+
+        def make(name=name, backend=backend, polishing=polishing) -> Backend:
+            return FilterBackend(name, "warm", "filter", {}, backend=backend, polishing=polishing)
+
+        found[name] = make
+    return found
+
+
 def backends(presets: list[str]) -> dict[str, Callable[[], Backend]]:
-    """All benchmarkable backends, name -> factory."""
-    return {**qpsolvers_backends(presets), **casadi_backends(presets)}
+    """All QP backends, name -> factory."""
+    return {**qpsolvers_backends(presets), **casadi_backends(presets), **filter_backends()}
+
+
+def tick_backends() -> list[str]:
+    """``tick:<backend>`` names of the whole-tick mode."""
+    return [f"tick:{name}" for name in filter_backend_names()]

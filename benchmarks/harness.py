@@ -1,4 +1,4 @@
-"""The timing loop: every (backend, problem set) case, in tick order, checked on every solve.
+"""The timing loop: every case (a backend on a problem set), in tick order, checked on every solve.
 
 Protocol (BENCHMARKING.md): ``time.perf_counter_ns`` around the solver call only; the first
 ``warmup`` solves of every chunk discarded; the garbage collector off while timing; the run split
@@ -14,6 +14,7 @@ import gc
 import math
 import random
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import IO
@@ -50,110 +51,148 @@ SAMPLE_FIELDS = (
 
 
 @dataclass
-class Case:
-    """One backend on one problem set, and what it measured. ``setup_us``: persistent set-up
-    time at the start of each pass [us]."""
+class Case(ABC):
+    """One timed case. ``target``: timed calls wanted over all rounds; ``samples``: one row per
+    timed call; ``kind`` names the CSV file its rows go to."""
 
-    backend: Backend
-    problem_set: ProblemSet
+    target: int
     samples: list[dict] = field(default_factory=list)
+    kind: str = "solve"
+
+    @property
+    @abstractmethod
+    def label(self) -> str:
+        """``backend@set``."""
+
+    @property
+    @abstractmethod
+    def size(self) -> int:
+        """Timed calls in one pass over the set."""
+
+    @abstractmethod
+    def chunk(self, passes: int, warmup: int, round_index: int, cap_s: float) -> list[dict]:
+        """``passes`` timed passes after ``warmup`` discarded calls, ended early once the timed
+        calls of this chunk add up to ``cap_s`` [s]."""
+
+
+@dataclass
+class SolveCase(Case):
+    """A QP backend on a problem set: every answer checked against the set's references.
+    ``setup_us``: persistent set-up time at the start of each pass [us]."""
+
+    backend: Backend | None = None
+    problem_set: ProblemSet | None = None
+    tol: Tolerances = field(default_factory=Tolerances)
     setup_us: list[float] = field(default_factory=list)
 
     @property
     def label(self) -> str:
-        """``backend@set``."""
         return f"{self.backend.name}@{self.problem_set.name}"
 
+    @property
+    def size(self) -> int:
+        return len(self.problem_set.problems)
 
-def passes_needed(samples: int, ticks: int, rounds: int) -> int:
-    """Passes over a set of ``ticks`` per round so a case gets at least ``samples`` solves."""
-    return max(1, math.ceil(samples / max(ticks, 1) / rounds))
-
-
-def run_chunk(
-    case: Case, passes: int, warmup: int, round_index: int, tol: Tolerances
-) -> list[dict]:
-    """``passes`` timed passes over the case's set after ``warmup`` discarded solves."""
-    backend, problem_set = case.backend, case.problem_set
-    problems = problem_set.problems
-    backend.reset(problems[0])
-    for problem in problems[:warmup]:
-        backend.answer(backend.solve(backend.prepare(problem)), problem)
-    rows = []
-    clock = time.perf_counter_ns
-    for _ in range(passes):
-        start = clock()
+    def chunk(self, passes: int, warmup: int, round_index: int, cap_s: float) -> list[dict]:
+        backend, problem_set = self.backend, self.problem_set
+        problems = problem_set.problems
         backend.reset(problems[0])
-        case.setup_us.append((clock() - start) / 1e3)
-        for tick, problem in enumerate(problems):
-            prepared = backend.prepare(problem)
+        for problem in problems[:warmup]:
+            backend.answer(backend.solve(backend.prepare(problem)), problem)
+        rows: list[dict] = []
+        clock = time.perf_counter_ns
+        spent, cap_ns = 0, cap_s * 1e9
+        for _ in range(passes):
+            if spent > cap_ns:
+                break
             start = clock()
-            raw = backend.solve(prepared)
-            elapsed = clock() - start
-            answer = backend.answer(raw, problem)
-            reference = problem_set.references[tick]
-            verdict = check_solution(
-                problem,
-                answer.x,
-                answer.found,
-                answer.multipliers,
-                reference.x,
-                reference.objective,
-                tol,
-                nu=problem_set.nu,
-            )
-            row = {
-                "backend": backend.name,
-                "mode": backend.mode,
-                "preset": backend.preset,
-                "set": problem_set.name,
-                "people": problem_set.people,
-                "tick": tick,
-                "round": round_index,
-                "time_us": elapsed / 1e3,
-                "found": answer.found,
-                "status": answer.status,
-                "iterations": answer.iterations,
-                **verdict.as_dict(),
-            }
-            if reference.source in ("none", "disputed"):
-                row["ok"], row["reason"] = False, f"reference {reference.source}"
-            rows.append(row)
-    return rows
+            backend.reset(problems[0])
+            self.setup_us.append((clock() - start) / 1e3)
+            for tick, problem in enumerate(problems):
+                prepared = backend.prepare(problem)
+                start = clock()
+                raw = backend.solve(prepared)
+                elapsed = clock() - start
+                spent += elapsed
+                rows.append(self._row(tick, round_index, elapsed, backend.answer(raw, problem)))
+                if spent > cap_ns:
+                    break
+        return rows
+
+    def _row(self, tick: int, round_index: int, elapsed_ns: int, answer) -> dict:
+        problem_set, backend = self.problem_set, self.backend
+        reference = problem_set.references[tick]
+        verdict = check_solution(
+            problem_set.problems[tick],
+            answer.x,
+            answer.found,
+            answer.multipliers,
+            reference.x,
+            reference.objective,
+            self.tol,
+            nu=problem_set.nu,
+        )
+        row = {
+            "backend": backend.name,
+            "mode": backend.mode,
+            "preset": backend.preset,
+            "set": problem_set.name,
+            "people": problem_set.people,
+            "tick": tick,
+            "round": round_index,
+            "time_us": elapsed_ns / 1e3,
+            "found": answer.found,
+            "status": answer.status,
+            "iterations": answer.iterations,
+            **verdict.as_dict(),
+        }
+        if reference.source in ("none", "disputed"):
+            row["ok"], row["reason"] = False, f"reference {reference.source}"
+        return row
+
+
+def passes_needed(samples: int, size: int, rounds: int) -> int:
+    """Passes over a set of ``size`` calls per round so a case gets at least ``samples``."""
+    return max(1, math.ceil(samples / max(size, 1) / rounds))
 
 
 def run_cases(
     cases: Sequence[Case],
-    samples: int,
     rounds: int,
     warmup: int,
-    tol: Tolerances,
     seed: int,
-    sink: IO[str],
+    cap_s: float,
+    sinks: dict[str, IO[str]],
+    fields: dict[str, Sequence[str]],
     progress: Callable[[str], None] = print,
 ) -> list[str]:
-    """Run every case for ``rounds`` rounds in shuffled order; write samples to ``sink`` (CSV).
+    """Run every case for ``rounds`` rounds in shuffled order, the rows of each chunk written
+    to ``sinks[case.kind]`` (CSV with columns ``fields[case.kind]``) and flushed at once. A
+    case's chunk in one round stops after ``cap_s / rounds`` seconds of timed calls (slow
+    backends then have fewer samples than their target; the sample count is reported).
 
     Returns the order in which cases ran (labels, round by round), recorded with the results.
     """
-    writer = csv.DictWriter(sink, fieldnames=SAMPLE_FIELDS)
-    writer.writeheader()
+    writers = {}
+    for kind, sink in sinks.items():
+        writers[kind] = csv.DictWriter(sink, fieldnames=list(fields[kind]), extrasaction="ignore")
+        writers[kind].writeheader()
     rng = random.Random(seed)
     order: list[str] = []
     for round_index in range(rounds):
         shuffled = list(cases)
         rng.shuffle(shuffled)
         for case in shuffled:
-            passes = passes_needed(samples, len(case.problem_set.problems), rounds)
+            passes = passes_needed(case.target, case.size, rounds)
             gc.collect()
             gc.disable()
             try:
-                rows = run_chunk(case, passes, warmup, round_index, tol)
+                rows = case.chunk(passes, warmup, round_index, cap_s / rounds)
             finally:
                 gc.enable()
             case.samples.extend(rows)
-            writer.writerows(rows)
-            sink.flush()
+            writers[case.kind].writerows(rows)
+            sinks[case.kind].flush()
             order.append(case.label)
-            progress(f"round {round_index + 1}/{rounds}  {case.label}: {len(rows)} solves")
+            progress(f"round {round_index + 1}/{rounds}  {case.label}: {len(rows)} timed calls")
     return order

@@ -10,6 +10,7 @@ A set ``NAME`` is two files in one folder, so a run can be repeated and shared:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -108,6 +109,12 @@ class ProblemSet:
             problems=load_problems(folder / f"{name}.npz"),
             ticks=[TickInput.from_dict(tick) for tick in description["ticks"]],
         )
+
+    def head(self, count: int) -> ProblemSet:
+        """The first ``count`` QPs, and the ticks up to the last of them (tick order kept)."""
+        problems = self.problems[:count]
+        last = int(problems[-1].meta.get("tick", len(self.ticks) - 1)) if problems else -1
+        return dataclasses.replace(self, problems=problems, ticks=self.ticks[: last + 1])
 
     def describe(self) -> dict[str, Any]:
         """The set's description for results.json (no arrays)."""

@@ -44,6 +44,26 @@ SUMMARY_FIELDS = (
 )
 
 
+#: Columns of tick_summary.csv (and of each row of results.json "tick").
+TICK_SUMMARY_FIELDS = (
+    "backend",
+    "group",
+    "people",
+    "samples",
+    "qp_ticks",
+    "median",
+    "p90",
+    "p99",
+    "p99.9",
+    "max",
+    "deadline_miss",
+    "build_median",
+    "solve_median",
+    "smoothing_median",
+    "stop_rate",
+)
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
@@ -95,15 +115,16 @@ def solve_table(rows: Sequence[dict], budget_us: float) -> str:
         group = [row for row in rows if row["people"] == people]
         group.sort(key=lambda r: (-r["success_rate"], _finite_or_inf(r["shifted_geomean"])))
         lines += [
-            f"\n**{people} {'person' if people == 1 else 'people'}** "
-            f"({group[0]['samples']} solves per backend; times in us)\n",
-            "| backend | mode | success | wrong | median | p90 | p99 | p99.9 | max "
+            f"\n**{people} {'person' if people == 1 else 'people'}** ({group[0]['group']}; "
+            "times in us)\n",
+            "| backend | mode | solves | success | wrong | median | p90 | p99 | p99.9 | max "
             f"| miss > {_us(budget_us)} | sh. geomean | max hard viol. | max u0 err. |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in group:
             lines.append(
-                f"| {row['backend']} | {row['mode']} | {_percent(row['success_rate'])} "
+                f"| {row['backend']} | {row['mode']} | {row['samples']} "
+                f"| {_percent(row['success_rate'])} "
                 f"| {row['wrong']} | {_us(row['median'])} | {_us(row['p90'])} "
                 f"| {_us(row['p99'])} | {_us(row['p99.9'])} | {_us(row['max'])} "
                 f"| {_percent(row['deadline_miss'])} | {_us(row['shifted_geomean'])} "
@@ -174,13 +195,13 @@ def plot_percentiles(path: Path, rows: Sequence[dict], budget_us: float) -> None
         for i, row in enumerate(group):
             if row["success_rate"] < 1.0:
                 ax.annotate(
-                    f" {100 * row['success_rate']:.0f}% ok",
+                    f"  {100 * row['success_rate']:.0f}% correct",
                     (row["max"], i),
                     fontsize=6,
                     color="red",
                     va="center",
                 )
-        ax.axvline(budget_us, color="grey", linestyle="--", linewidth=1)
+        ax.axvline(budget_us, color="grey", linestyle="--", linewidth=1, label="budget")
         ax.set_yticks(y, [f"{r['backend']}" for r in group], fontsize=7)
         ax.set_xscale("log")
         ax.set_xlabel("solve time [us]")
@@ -201,18 +222,25 @@ def plot_profiles(path: Path, curves: dict[int, dict[str, np.ndarray]], taus: np
     import matplotlib.pyplot as plt
 
     groups = sorted(curves)
-    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.6), squeeze=False)
+    names = sorted({name for group in curves.values() for name in group})
+    colours = plt.get_cmap("tab20").colors
+    style = {
+        name: {"color": colours[i % 20], "linestyle": ("-", "--", ":")[i // 20 % 3]}
+        for i, name in enumerate(names)
+    }
+    fig, axes = plt.subplots(1, len(groups), figsize=(3.6 * len(groups) + 2.6, 3.6), squeeze=False)
     for ax, people in zip(axes[0], groups, strict=True):
-        for name, values in sorted(curves[people].items(), key=lambda item: -item[1][-1]):
-            ax.step(taus, values, where="post", label=name, linewidth=1)
+        for name, values in curves[people].items():
+            ax.step(taus, values, where="post", label=name, linewidth=1.1, **style[name])
         ax.set_xscale("log")
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("tau (time / fastest correct)")
         ax.set_title(f"{people} {'person' if people == 1 else 'people'}")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].set_ylabel("fraction of problems")
-    axes[0][-1].legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
+    axes[0][0].set_ylabel("fraction of problems solved correctly")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=6, loc="center right")
+    fig.tight_layout(rect=(0, 0, 1 - 2.4 / fig.get_figwidth(), 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -229,8 +257,10 @@ def markdown(results: dict) -> str:
         f"- Finished {results['finished']} after {results['duration_s']:.0f} s; "
         f"CPU {info['cpu']}, pinned to cores {settings['cores']}, load average at the end "
         f"{', '.join(f'{x:.2f}' for x in info['load_average'] or [])}",
-        f"- {settings['samples_per_case']} timed solves per backend and set (at least), "
-        f"{settings['rounds']} rounds in shuffled order, {settings['warmup']} warm-up solves "
+        f"- {settings['samples_per_group']} timed calls per backend and number of people "
+        f"(spread over that group's sets; a case stops early after "
+        f"{settings['cap_s_per_case']:.0f} s of timed calls), "
+        f"{settings['rounds']} round(s) in shuffled order, {settings['warmup']} warm-up solves "
         "discarded per chunk, one BLAS/OpenMP thread, garbage collector off while timing",
         f"- Deadline budget {budget:.0f} us (the 1 ms per-tick compute target; the control "
         f"period is the filter's dt), accuracy presets {settings['presets']}; a solve counts as "

@@ -17,9 +17,12 @@ import machine
 machine.single_thread_environment()  # before numpy or any BLAS user is imported
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import fnmatch  # noqa: E402
+import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from collections import Counter  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -29,12 +32,17 @@ import record  # noqa: E402
 import report  # noqa: E402
 from backends import PRESETS  # noqa: E402
 from checks import Tolerances  # noqa: E402
-from harness import Case, run_cases  # noqa: E402
-from summary import profiles, summarise  # noqa: E402
+from harness import SAMPLE_FIELDS, Case, SolveCase, run_cases  # noqa: E402
+from problem_sets import ProblemSet  # noqa: E402
+from summary import profiles, recommend, summarise, summarise_ticks  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
+from whole_tick import TICK_FIELDS, TickCase  # noqa: E402
 
 #: Performance-profile abscissae (time ratio to the fastest correct backend).
 TAUS = np.logspace(0, 3, 200)
+#: --quick: QPs kept per set (the first ones, tick order) and timed calls per people group.
+QUICK_QPS = 6
+QUICK_SAMPLES = 6
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -56,9 +64,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--problems", type=Path, default=None, help="reuse the sets recorded in this folder"
     )
-    parser.add_argument("--samples", type=int, default=None, help="solves per case (>= 1000 full)")
+    parser.add_argument(
+        "--samples", type=int, default=None, help="timed calls per backend and people count (1000)"
+    )
     parser.add_argument("--rounds", type=int, default=None, help="shuffled rounds over all cases")
-    parser.add_argument("--warmup", type=int, default=20, help="discarded solves per chunk")
+    parser.add_argument(
+        "--warmup", type=int, default=None, help="discarded calls per chunk (20; quick 2)"
+    )
+    parser.add_argument(
+        "--cap-s",
+        type=float,
+        default=None,
+        help="largest timed seconds per case, over all rounds (30; quick 1)",
+    )
     parser.add_argument(
         "--budget-us", type=float, default=1000.0, help="tick budget for deadline misses [us]"
     )
@@ -79,50 +97,17 @@ def select(names: list[str], patterns: list[str]) -> list[str]:
     return [name for name in names if any(fnmatch.fnmatchcase(name, p) for p in patterns)]
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
-    started = time.perf_counter()
-    samples = args.samples or (30 if args.quick else 1000)
-    rounds = args.rounds or (1 if args.quick else 3)
-    cores = [int(c) for c in args.cores.split(",")] if args.cores else None
-    affinity = machine.pin(cores) if cores else sorted(machine.os.sched_getaffinity(0))
-    tol = Tolerances()
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-
-    available = catalogue.backends(args.presets)
-    if args.list:
-        for name in available:
-            print(name)
-        return 0
-    chosen = select(list(available), args.solvers)
-    if not chosen:
-        print(f"no backend matches {args.solvers}; try --list", file=sys.stderr)
-        return 2
-
-    problem_dir = args.problems or out / "problems"
-    sets = record.problem_sets(problem_dir, quick=args.quick, record=args.problems is None)
-    for problem_set in sets:
-        problem_set.solve_references(tol)
-        print(
-            f"set {problem_set.name}: {len(problem_set.problems)} QPs "
-            f"(n={problem_set.problems[0].n}, m={problem_set.problems[0].m}), "
-            f"references: {problem_set.reference_sources()}"
-        )
-
-    cases = [Case(available[name](), problem_set) for name in chosen for problem_set in sets]
-    with threadpool_limits(limits=1), (out / "samples.csv").open("w", newline="") as sink:
-        order = run_cases(cases, samples, rounds, args.warmup, tol, args.seed, sink)
-
+def solve_rows(cases: list[SolveCase], names: list[str], budget_us: float) -> list[dict]:
+    """One summary row per solve backend and number of people."""
     rows = []
-    for name in chosen:
+    for name in names:
         mine = [case for case in cases if case.backend.name == name]
         backend = mine[0].backend
         for people in sorted({case.problem_set.people for case in mine}):
             group = [case for case in mine if case.problem_set.people == people]
             figures = summarise(
                 [row for case in group for row in case.samples],
-                args.budget_us,
+                budget_us,
                 [t for case in group for t in case.setup_us],
             )
             rows.append(
@@ -136,49 +121,146 @@ def main(argv: list[str] | None = None) -> int:
                     **figures,
                 }
             )
-    curves = {
-        people: profiles(
-            {
-                case.backend.name: case.samples
-                for case in cases
-                if case.problem_set.people == people
-            },
-            TAUS,
+    return rows
+
+
+def tick_rows(cases: list[TickCase], budget_us: float) -> list[dict]:
+    """One summary row per whole-tick backend and number of people."""
+    rows = []
+    for solver in sorted({case.solver for case in cases}):
+        mine = [case for case in cases if case.solver == solver]
+        for people in sorted({case.problem_set.people for case in mine}):
+            group = [case for case in mine if case.problem_set.people == people]
+            figures = summarise_ticks([r for case in group for r in case.samples], budget_us)
+            rows.append(
+                {
+                    "backend": f"tick:{solver}",
+                    "group": "+".join(case.problem_set.name for case in group),
+                    "people": people,
+                    **figures,
+                }
+            )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    started = time.perf_counter()
+    samples = args.samples or (QUICK_SAMPLES if args.quick else 1000)
+    rounds = args.rounds or (1 if args.quick else 3)
+    warmup = args.warmup if args.warmup is not None else (2 if args.quick else 20)
+    cap_s = args.cap_s if args.cap_s is not None else (1.0 if args.quick else 30.0)
+    cores = [int(c) for c in args.cores.split(",")] if args.cores else None
+    affinity = machine.pin(cores) if cores else sorted(machine.os.sched_getaffinity(0))
+    tol = Tolerances()
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+
+    available = catalogue.backends(args.presets)
+    every = [*available, *catalogue.tick_backends()]
+    if args.list:
+        print("\n".join(every))
+        return 0
+    chosen = select(every, args.solvers)
+    if not chosen:
+        print(f"no backend matches {args.solvers}; try --list", file=sys.stderr)
+        return 2
+
+    problem_dir = args.problems or out / "problems"
+    sets = record.problem_sets(problem_dir, quick=args.quick, record=args.problems is None)
+    if args.quick:
+        sets = [s.head(QUICK_QPS) for s in sets]
+    for problem_set in sets:
+        problem_set.solve_references(tol)
+        first = problem_set.problems[0]
+        print(
+            f"set {problem_set.name}: {len(problem_set.problems)} QPs (n={first.n}, m={first.m}),"
+            f" {len(problem_set.ticks)} ticks, references {problem_set.reference_sources()}"
         )
-        for people in sorted({s.people for s in sets})
-    }
+    sets_per_group = Counter(s.people for s in sets)
+
+    def target(problem_set: ProblemSet) -> int:
+        return math.ceil(samples / sets_per_group[problem_set.people])
+
+    solve_names = [name for name in chosen if name in available]
+    cases: list[Case] = [
+        SolveCase(target(s), backend=available[name](), problem_set=s, tol=tol)
+        for name in solve_names
+        for s in sets
+    ]
+    cases += [
+        TickCase(target(s), solver=name.removeprefix("tick:"), problem_set=s)
+        for name in chosen
+        if name.startswith("tick:")
+        for s in sets
+    ]
+    with (
+        threadpool_limits(limits=1),
+        (out / "samples.csv").open("w", newline="") as samples_csv,
+        (out / "ticks.csv").open("w", newline="") as ticks_csv,
+    ):
+        order = run_cases(
+            cases,
+            rounds,
+            warmup,
+            args.seed,
+            cap_s,
+            {"solve": samples_csv, "tick": ticks_csv},
+            {"solve": SAMPLE_FIELDS, "tick": TICK_FIELDS},
+        )
+
+    solve_cases = [case for case in cases if isinstance(case, SolveCase)]
+    rows = solve_rows(solve_cases, solve_names, args.budget_us)
+    ticks = tick_rows([case for case in cases if isinstance(case, TickCase)], args.budget_us)
+    curves = (
+        {
+            people: profiles(
+                {c.backend.name: c.samples for c in solve_cases if c.problem_set.people == people},
+                TAUS,
+            )
+            for people in sorted({s.people for s in sets})
+        }
+        if solve_cases
+        else {}
+    )
     results = {
-        "command": [sys.executable, *sys.argv],
+        "command": [Path(sys.executable).name, *sys.argv],
         "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "duration_s": time.perf_counter() - started,
         "machine": machine.describe(),
         "settings": {
             "quick": args.quick,
-            "samples_per_case": samples,
+            "samples_per_group": samples,
             "rounds": rounds,
-            "warmup": args.warmup,
+            "warmup": warmup,
+            "cap_s_per_case": cap_s,
             "budget_us": args.budget_us,
             "presets": args.presets,
             "seed": args.seed,
             "cores": affinity,
             "gc_disabled_while_timing": True,
-            "tolerances": tol.__dict__,
+            "tolerances": dataclasses.asdict(tol),
         },
         "problem_sets": [s.describe() for s in sets],
         "order": order,
         "solve": rows,
+        "tick": ticks,
         "profiles": {"taus": TAUS, "curves": curves},
+        "recommendation": recommend(rows, ticks, args.budget_us),
     }
     report.write_json(out / "results.json", results)
     report.write_csv(out / "summary.csv", rows, report.SUMMARY_FIELDS)
-    report.plot_percentiles(out / "percentiles.png", rows, args.budget_us)
-    report.plot_profiles(out / "profiles.png", curves, TAUS)
+    report.write_csv(out / "tick_summary.csv", ticks, report.TICK_SUMMARY_FIELDS)
+    if rows:
+        report.plot_percentiles(out / "percentiles.png", rows, args.budget_us)
+        report.plot_profiles(out / "profiles.png", curves, TAUS)
     markdown = report.markdown(results)
     (out / "results.md").write_text(markdown, encoding="utf-8")
     print(markdown)
+    elapsed = time.perf_counter() - started
     print(
-        f"\nwrote {out}/results.json, summary.csv, samples.csv, results.md, *.png "
-        f"in {time.perf_counter() - started:.0f} s"
+        f"wrote {out}/: results.json results.md summary.csv tick_summary.csv samples.csv "
+        f"ticks.csv percentiles.png profiles.png problems/ in {elapsed:.0f} s"
     )
     return 0
 

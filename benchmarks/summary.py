@@ -70,3 +70,81 @@ def profiles(
     common = sorted(set.intersection(*(set(times) for times in per_backend.values())))
     matrix = {name: np.array([times[key] for key in common]) for name, times in per_backend.items()}
     return performance_profile(matrix, taus)
+
+
+def summarise_ticks(rows: Sequence[dict], budget_us: float) -> dict:
+    """Whole-tick figures: percentiles and deadline misses of ``step`` over every tick [us],
+    medians of its parts over the ticks that solved a QP, and the fraction of stops."""
+    times = np.array([row["time_us"] for row in rows], dtype=float)
+    with_qp = [row for row in rows if row["solver_status"]]
+
+    def median(key: str) -> float:
+        return float(np.median([row[key] for row in with_qp])) if with_qp else float("nan")
+
+    stops = sum(row["status"] in ("stop", "invalid_input") for row in rows)
+    return {
+        "samples": len(rows),
+        "qp_ticks": len(with_qp),
+        **time_summary(times, budget_us),
+        "build_median": median("build_us"),
+        "solve_median": median("solve_us"),
+        "smoothing_median": median("rest_us"),
+        "stop_rate": stops / len(rows) if rows else float("nan"),
+    }
+
+
+def filter_name(backend: str) -> str | None:
+    """The FilterConfig.solver name a benchmark backend corresponds to (None: not selectable).
+
+    ``filter:<name>`` is the filter's backend itself; ``qpsolvers:<solver>`` (mid preset) is the
+    filter's cold ``qpsolvers:<solver>`` backend up to the solver's tolerance settings.
+    """
+    if backend.startswith("filter:") and "[" not in backend:
+        return backend.removeprefix("filter:")
+    if backend.startswith("qpsolvers:") and "[" not in backend:
+        return backend
+    return None
+
+
+def recommend(solve_rows: Sequence[dict], tick_rows: Sequence[dict], budget_us: float) -> dict:
+    """The fastest correct backend the filter can select, with the evidence as text.
+
+    Correct: every solve on every problem set passed the checks (100 % success in every
+    people group). Fastest: the smallest geometric mean, over the people groups, of the
+    shifted geometric means of the solve times.
+    """
+    by_backend: dict[str, list[dict]] = defaultdict(list)
+    for row in solve_rows:
+        by_backend[row["backend"]].append(row)
+    groups = sorted({row["people"] for row in solve_rows})
+    ranked = []
+    for backend, rows in by_backend.items():
+        name = filter_name(backend)
+        complete = len(rows) == len(groups) and all(row["samples"] for row in rows)
+        if name is None or not complete or any(row["success_rate"] < 1.0 for row in rows):
+            continue
+        score = float(np.exp(np.mean([np.log(row["shifted_geomean"] + 1e-9) for row in rows])))
+        ranked.append((score, backend, name, rows))
+    if not ranked:
+        return {"backend": None, "text": "No filter-selectable backend was correct on every solve."}
+    ranked.sort(key=lambda item: item[0])
+    score, backend, name, rows = ranked[0]
+    per_group = ", ".join(
+        f"{row['people']} {'person' if row['people'] == 1 else 'people'}: "
+        f"{row['shifted_geomean']:.0f} us (p99 {row['p99']:.0f} us)"
+        for row in sorted(rows, key=lambda r: r["people"])
+    )
+    others = "; ".join(f"{b} {s / score:.1f}x" for s, b, _, _ in ranked[1:6])
+    text = (
+        f"Fastest correct backend: `{name}` (benchmarked as {backend}; every solve correct). "
+        f"Shifted geometric mean of solve time {per_group}. Next correct ones, as multiples of "
+        f"its time in this run: {others or 'none'}."
+    )
+    tick = [r for r in tick_rows if r["backend"] == f"tick:{name}" and r["people"] == 20]
+    if tick:
+        p99 = tick[0]["p99"]
+        text += (
+            f" Whole filter tick with it at 20 people: p99 {p99:.0f} us against the "
+            f"{budget_us:.0f} us target ({p99 / budget_us:.2f}x)."
+        )
+    return {"backend": name, "benchmarked_as": backend, "score_us": score, "text": text}
