@@ -180,7 +180,7 @@ class SafetyFilter:
             return self._shape(target, status, data, measured, start, record)
 
         problem = self.builder.build(data)
-        problem.meta.update(people=len(chosen))
+        problem.meta.update(robot=profile.name, nu=nu, people=len(chosen))
         self.last_problem = problem
         record.update(
             problem=problem, slices=self.builder.slices, n_commands=self.builder.layout.n_commands
@@ -385,11 +385,13 @@ def _diagnostics(record: dict) -> dict:
             if count:
                 out["active_constraints"][name] = count
         out["max_slack"] = float(np.max(x[record["n_commands"] :], initial=0.0))
+    people = record.get("people_in", ())
+    chosen = record.get("chosen", [])
+    chosen_set = set(chosen)
+    out["ignored_people"] = [p.id for i, p in enumerate(people) if i not in chosen_set]
     data: TickData | None = record.get("data")
     if data is None:
         return out
-    people = record.get("people_in", ())
-    chosen = record.get("chosen", [])
     if chosen:
         arrays = PeopleArrays.from_people([people[i] for i in chosen], data.params)
         value, _, d_field = person_fields(data.state[None, :2], arrays, data.params)
@@ -410,8 +412,6 @@ def _diagnostics(record: dict) -> dict:
                 "engaged": bool(data.engaged[slot]),
             }
         )
-    chosen_set = set(chosen)
-    out["ignored_people"] = [p.id for i, p in enumerate(people) if i not in chosen_set]
     return out
 
 

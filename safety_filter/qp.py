@@ -234,6 +234,11 @@ def prepare_tick(
     inside = to_person <= d_field
     value = np.where(inside, 0.0, value)
     gradient = np.where(inside[..., None], 0.0, gradient)
+    # Someone already inside their distance is left to the braking rows (no approach): their
+    # zero cap would otherwise keep the robot from leaving (trapped by a soft constraint).
+    intruder = margin[:used] <= 0.0
+    value = np.where(intruder, params.amplitude, value)
+    gradient = np.where(intruder[:, None], 0.0, gradient)
     binding = np.argmin(value, axis=1)
     rows = np.arange(n_blocks)
     field_value = value[rows, binding]

@@ -68,13 +68,16 @@ def stopping_distance(
     """
     _check_limits(decel, jerk, reaction_time)
     speeds = np.asarray(speed, dtype=float)
-    flat = [
-        v * reaction_time
-        + stop_trajectory(v, decel=decel, jerk=jerk, accel=accel).at_time(1e9)[0][0]
-        for v in speeds.ravel()
-    ]
+    flat = [v * reaction_time + _stop_travel(v, decel, jerk, accel) for v in speeds.ravel()]
     out = np.asarray(flat, dtype=float).reshape(speeds.shape)
     return float(out) if out.ndim == 0 else out
+
+
+def _stop_travel(speed: float, decel: float, jerk: float, accel: float) -> float:
+    """Distance [m] of ruckig's stop profile, read at its end (reading it far beyond would
+    extrapolate round-off accelerations of ~1e-17 m/s^2 into metres)."""
+    trajectory = stop_trajectory(speed, decel=decel, jerk=jerk, accel=accel)
+    return trajectory.at_time(trajectory.duration)[0][0]
 
 
 def _effective(speed, decel, jerk, reaction_time, accel):

@@ -17,6 +17,9 @@ try:
 except ImportError:  # pragma: no cover - optional dependency
     qpsolvers = None
 
+#: Accuracy settings passed to the solver (qpsolvers forwards them): ADMM needs tightening.
+SETTINGS = {"osqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "polishing": True, "max_iter": 20000}}
+
 #: Per-solver tolerance on u_0 against the reference (interior-point / ADMM are looser).
 TOLERANCES = {
     "quadprog": 1e-6,
@@ -47,7 +50,9 @@ class QpsolversBackend(Backend):
         qp = qpsolvers.Problem(
             problem.P, problem.q, problem.G, problem.h, lb=problem.lb, ub=problem.ub
         )
-        kwargs = {"initvals": warm_start} if warm_start is not None else {}
+        kwargs = dict(SETTINGS.get(self.solver, {}))
+        if warm_start is not None:
+            kwargs["initvals"] = warm_start
         start = time.perf_counter()
         solution = qpsolvers.solve_problem(qp, solver=self.solver, **kwargs)
         elapsed = time.perf_counter() - start

@@ -1,0 +1,103 @@
+"""Robot profiles and FilterConfig: presets, validation, TOML round trips."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from safety_filter import FilterConfig, RobotProfile
+from safety_filter.config import PROFILES, Weights
+from safety_filter.exceptions import ConfigError
+from safety_filter.proxemics import ProxemicParams
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_presets_are_consistent(name):
+    profile = RobotProfile.preset(name)
+    assert profile.nu == len(profile.max_velocity) == len(profile.emergency_jerk)
+    assert profile.robot_size == {"go1": 0.15, "scout_mini": 0.20}[name]
+    assert (profile.t1, profile.t2) == (0.15, 1.0)
+    assert all(
+        n <= e
+        for n, e in zip(profile.max_acceleration, profile.emergency_deceleration, strict=True)
+    )
+    # The front of the footprint is robot_size ahead of the reference point (paper convention).
+    front = max(corner[0] for corner in profile.footprint_corners)
+    assert front == pytest.approx(profile.robot_size)
+    assert 0 < profile.near_yaw_rate <= profile.max_velocity[-1]
+
+
+def test_default_config_uses_paper_proxemics_for_the_robot():
+    for name in ("scout_mini", "go1"):
+        config = FilterConfig(robot=name)
+        assert config.proxemics == ProxemicParams.paper(name)
+        assert config.profile is RobotProfile.preset(name)
+        assert (config.dt, config.horizon, config.max_people) == (0.05, 20, 20)
+        assert sum(config.blocks) == config.horizon and config.blocks[0] == 1
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"robot": "tank"},
+        {"robot": 3},
+        {"dt": 0.0},
+        {"dt": math.nan},
+        {"horizon": 0},
+        {"horizon": 2.5},
+        {"max_people": True},
+        {"blocks": (2, 18)},
+        {"blocks": (1, 2)},
+        {"time_limit": -1.0},
+        {"solver": 3},
+    ],
+)
+def test_invalid_settings_raise_config_error(kwargs):
+    with pytest.raises(ConfigError):
+        FilterConfig(**kwargs)
+
+
+def test_unknown_keys_are_rejected():
+    with pytest.raises(ConfigError, match="unknown"):
+        FilterConfig.from_dict({"robot": "go1", "horizn": 10})
+    with pytest.raises(ConfigError, match="unknown"):
+        FilterConfig.from_dict({"weights": {"track_sped": 1.0}})
+    with pytest.raises(ConfigError, match="unknown"):
+        RobotProfile.from_dict({"base": "go1", "max_speeed": 1.0})
+
+
+def test_profile_validation():
+    base = RobotProfile.preset("scout_mini").to_dict()
+    for change in (
+        {"max_velocity": [1.0]},
+        {"max_acceleration": [3.0, 2.0]},  # above the emergency deceleration
+        {"min_velocity": [0.1, -1.0]},
+        {"turn_rotation_limit": 2.0},
+        {"kinematics": "tracked"},
+    ):
+        with pytest.raises(ConfigError):
+            RobotProfile.from_dict({**base, **change})
+    with pytest.raises(ConfigError):
+        Weights(track_speed=0.0)
+
+
+def test_toml_round_trip(tmp_path):
+    config = FilterConfig(robot="go1", horizon=10, max_people=7, weights=Weights(comfort=2.0))
+    path = tmp_path / "filter.toml"
+    config.to_toml(path)
+    again = FilterConfig.from_toml(path)
+    assert again == config
+    profile_path = tmp_path / "robot.toml"
+    profile_path.write_text('[robot]\nbase = "scout_mini"\nmax_velocity = [1.0, 1.5]\n')
+    profile = RobotProfile.from_toml(profile_path)
+    assert profile.max_velocity == (1.0, 1.5) and profile.kinematics == "unicycle"
+
+
+def test_unreadable_toml_is_a_config_error(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("robot = [")
+    with pytest.raises(ConfigError):
+        FilterConfig.from_toml(path)
+    with pytest.raises(ConfigError):
+        FilterConfig.from_toml(tmp_path / "missing.toml")

@@ -1,0 +1,103 @@
+"""Closed loop with a tiny kinematic robot: it stops outside the safety distance of a standing
+person it is driven at, within the physical-interaction zone when the person is engaged, and is
+never trapped by someone who walked up to it (it may leave, never approach)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
+
+DT = 0.05
+
+
+def run(robot, people, nominal, ticks=300, start=(0.0, 0.0, 0.0)):
+    """Drive the robot with the filter's output; returns poses, outputs and results."""
+    filt = SafetyFilter(FilterConfig(robot=robot))
+    pose = np.array(start, dtype=float)
+    poses, results = [], []
+    for k in range(ticks):
+        body = filt.smoother.velocity
+        vx, vy, w = (body[0], 0.0, body[1]) if filt.profile.nu == 2 else body
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        state = RobotState(tuple(pose[:2]), pose[2], (c * vx - s * vy, s * vx + c * vy), w)
+        result = filt.step(nominal, state, people, t=k * DT)
+        cmd = result.command
+        mid = pose[2] + cmd.wz * DT / 2
+        pose = pose + DT * np.array(
+            [
+                math.cos(mid) * cmd.vx - math.sin(mid) * cmd.vy,
+                math.sin(mid) * cmd.vx + math.cos(mid) * cmd.vy,
+                cmd.wz,
+            ]
+        )
+        poses.append(pose.copy())
+        results.append(result)
+    return np.array(poses), results
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+@pytest.mark.parametrize("offset", [0.0, 0.3])
+def test_driven_at_a_standing_person_it_stops_outside_the_safety_distance(robot, offset):
+    person = Person(1, (6.0, offset))
+    poses, results = run(robot, [person], Command(1.2))
+    distance = np.hypot(poses[:, 0] - 6.0, poses[:, 1] - offset)
+    d_safety = results[-1].diagnostics["people"][0]["d_safety"]
+    required = min(
+        r.diagnostics["people"][0]["required"] for r in results if r.diagnostics["people"]
+    )
+    assert distance.min() >= d_safety
+    assert distance.min() >= required - 1e-6
+    if offset == 0.0:
+        assert abs(results[-1].command.vx) < 1e-3  # it has come to rest
+    assert all(r.status != "invalid_input" for r in results)
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_engaged_person_robot_stops_in_the_physical_interaction_zone(robot):
+    person = Person(1, (6.0, 0.0), engaged=True)
+    poses, results = run(robot, [person], Command(1.2))
+    final = math.hypot(poses[-1, 0] - 6.0, poses[-1, 1])
+    diag = results[-1].diagnostics["people"][0]
+    phi = (1 + math.sqrt(5)) / 2
+    assert diag["d_safety"] < final <= diag["d_safety"] * phi
+    assert diag["zone"] == "physical_interaction"
+    assert abs(results[-1].command.vx) < 1e-3
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_person_inside_the_robot_never_approaches_and_can_leave(robot):
+    person = Person(1, (0.4, 0.0))  # walked up to the robot: well inside the safety distance
+    # commanded towards the person: it must not move closer
+    poses, results = run(robot, [person], Command(0.8), ticks=40)
+    distance = np.hypot(poses[:, 0] - 0.4, poses[:, 1])
+    assert np.all(distance >= 0.4 - 1e-9)
+    assert all(r.command.vx <= 1e-9 for r in results)
+    # commanded away: it is not trapped
+    poses, results = run(robot, [person], Command(-0.5), ticks=60)
+    assert math.hypot(poses[-1, 0] - 0.4, poses[-1, 1]) > 0.4 + 0.5
+    assert results[-1].status in ("constrained", "free")
+
+
+def test_person_crossing_in_front_of_the_go1_is_never_reached():
+    person_start = np.array([3.0, -3.0])
+    velocity = np.array([0.0, 1.0])
+    filt = SafetyFilter(FilterConfig(robot="go1"))
+    pose = np.zeros(3)
+    min_gap = math.inf
+    for k in range(200):
+        q = person_start + velocity * k * DT
+        body = filt.smoother.velocity
+        state = RobotState(tuple(pose[:2]), pose[2], (body[0], body[1]), body[2])
+        result = filt.step(Command(1.0), state, [Person(1, tuple(q), tuple(velocity))], t=k * DT)
+        cmd = result.command
+        pose = pose + DT * np.array([cmd.vx, cmd.vy, cmd.wz])  # yaw stays ~0: world = body
+        diag = result.diagnostics["people"]
+        if diag:
+            min_gap = min(min_gap, math.hypot(*(q - pose[:2])) - diag[0]["d_safety"] + 0.45 + 0.15)
+    # never inside the body radius plus the robot's front (the moving person's zone may be
+    # entered by the person walking into it; the robot then brakes)
+    assert min_gap >= 0.45 + 0.15 - 1e-6
