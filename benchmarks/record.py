@@ -151,8 +151,11 @@ def record_set(spec: SetSpec, robot: str, quick: bool, seed: int = 0) -> Problem
 def problem_sets(
     folder: Path, quick: bool, record: bool, robot: str = "scout_mini"
 ) -> list[ProblemSet]:
-    """The sets in ``folder``, recorded (and saved there) first when ``record`` is True."""
+    """The sets of :data:`SETS` recorded now and saved into ``folder`` (``record`` True), or every
+    set found in ``folder``."""
+    names = saved_sets(folder)
     if record:
+        names = [spec.name for spec in SETS]
         for spec in SETS:
             recorded = record_set(spec, robot, quick)
             recorded.save(folder)
@@ -160,7 +163,7 @@ def problem_sets(
                 f"recorded {recorded.name}: {len(recorded.ticks)} ticks, "
                 f"{len(recorded.problems)} QPs, up to {recorded.people} people"
             )
-    sets = [ProblemSet.load(folder, name) for name in saved_sets(folder)]
+    sets = [ProblemSet.load(folder, name) for name in names]
     return [s for s in sets if s.problems]
 
 

@@ -1,13 +1,15 @@
 """Solver benchmark for the safety filter's QPs: ``python benchmarks/run.py [options]``.
 
-    python benchmarks/run.py --quick --out /tmp/bench          # < 2 min smoke run
-    python benchmarks/run.py --cores 0,1 --out bench-results    # full run
-    python benchmarks/run.py --solvers 'native:*' 'qpsolvers:daqp' --problems bench-results/problems
+    python benchmarks/run.py --quick --out /tmp/bench     # smoke run (well under 2 min)
+    python benchmarks/run.py --cores 0,1                   # full run -> benchmarks/results
+    python benchmarks/run.py --solvers 'filter:*' qpsolvers:daqp --problems DIR   # reuse sets
+    python benchmarks/run.py --list                        # backend names
 
 Records the filter's QPs from closed-loop scenarios (or reuses ``--problems DIR``), times every
-selected backend on them with every answer checked, and writes into ``--out``: results.json,
-summary.csv, samples.csv (one row per timed solve), ticks.csv, results.md, percentiles.png and
-profiles.png. See benchmarks/README.md for the protocol.
+selected backend on them with every answer checked, and writes into ``--out``: results.json
+(everything), results.md, summary.csv and tick_summary.csv (per backend and number of people),
+samples.csv / ticks.csv / nlp.csv (one row per timed call), percentiles.png, profiles.png and
+the recorded sets in problems/. See benchmarks/README.md for the protocol.
 """
 
 from __future__ import annotations
@@ -33,13 +35,25 @@ import report  # noqa: E402
 from backends import PRESETS  # noqa: E402
 from checks import Tolerances  # noqa: E402
 from harness import SAMPLE_FIELDS, Case, SolveCase, run_cases  # noqa: E402
+from nlp import NLP_FIELDS, compare_set  # noqa: E402
 from problem_sets import ProblemSet  # noqa: E402
-from summary import profiles, recommend, summarise, summarise_ticks  # noqa: E402
+from summary import (  # noqa: E402
+    profiles,
+    recommend,
+    summarise,
+    summarise_nlp,
+    summarise_ticks,
+)
 from threadpoolctl import threadpool_limits  # noqa: E402
 from whole_tick import TICK_FIELDS, TickCase  # noqa: E402
 
+#: Where results go by default (git-ignored).
+DEFAULT_OUT = Path(__file__).resolve().parent / "results"
 #: Performance-profile abscissae (time ratio to the fastest correct backend).
 TAUS = np.logspace(0, 3, 200)
+#: Name of the nonlinear-MPC accuracy reference, and the ticks it compares per set.
+NLP_NAME = "nlp:ipopt"
+NLP_TICKS = 100
 #: --quick: QPs kept per set (the first ones, tick order) and timed calls per people group.
 QUICK_QPS = 6
 QUICK_SAMPLES = 6
@@ -60,7 +74,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         metavar="PATTERN",
         help="backend names or shell patterns, e.g. 'qpsolvers:*' native:daqp (default: all)",
     )
-    parser.add_argument("--out", type=Path, default=Path("bench-results"), help="output folder")
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help="output folder (benchmarks/results)"
+    )
     parser.add_argument(
         "--problems", type=Path, default=None, help="reuse the sets recorded in this folder"
     )
@@ -157,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
 
     available = catalogue.backends(args.presets)
-    every = [*available, *catalogue.tick_backends()]
+    every = [*available, *catalogue.tick_backends(), NLP_NAME]
     if args.list:
         print("\n".join(every))
         return 0
@@ -209,6 +225,13 @@ def main(argv: list[str] | None = None) -> int:
             {"solve": SAMPLE_FIELDS, "tick": TICK_FIELDS},
         )
 
+    nlp_samples = []
+    if NLP_NAME in chosen:
+        for problem_set in sets:
+            nlp_samples += compare_set(problem_set, 2 if args.quick else NLP_TICKS, tol)
+            print(f"nlp reference {problem_set.name}: {len(nlp_samples)} ticks compared so far")
+    report.write_csv(out / "nlp.csv", nlp_samples, NLP_FIELDS)
+
     solve_cases = [case for case in cases if isinstance(case, SolveCase)]
     rows = solve_rows(solve_cases, solve_names, args.budget_us)
     ticks = tick_rows([case for case in cases if isinstance(case, TickCase)], args.budget_us)
@@ -245,6 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         "order": order,
         "solve": rows,
         "tick": ticks,
+        "nlp": summarise_nlp(nlp_samples),
         "profiles": {"taus": TAUS, "curves": curves},
         "recommendation": recommend(rows, ticks, args.budget_us),
     }
@@ -260,7 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     elapsed = time.perf_counter() - started
     print(
         f"wrote {out}/: results.json results.md summary.csv tick_summary.csv samples.csv "
-        f"ticks.csv percentiles.png profiles.png problems/ in {elapsed:.0f} s"
+        f"ticks.csv nlp.csv percentiles.png profiles.png problems/ in {elapsed:.0f} s"
     )
     return 0
 

@@ -148,3 +148,26 @@ def recommend(solve_rows: Sequence[dict], tick_rows: Sequence[dict], budget_us: 
             f"{budget_us:.0f} us target ({p99 / budget_us:.2f}x)."
         )
     return {"backend": name, "benchmarked_as": backend, "score_us": score, "text": text}
+
+
+def summarise_nlp(rows: Sequence[dict]) -> list[dict]:
+    """Per number of people: ipopt time [us] and |u0_QP - u0_NLP|_inf over the compared ticks."""
+    out = []
+    for people in sorted({row["people"] for row in rows}):
+        group = [row for row in rows if row["people"] == people]
+        solved = [row for row in group if row["success"]]
+        gaps = np.array([row["u0_gap"] for row in solved], dtype=float)
+        times = time_summary(np.array([row["time_us"] for row in group]), float("inf"))
+        out.append(
+            {
+                "people": people,
+                "compared": len(solved),
+                "failures": len(group) - len(solved),
+                "median": times["median"],
+                "p99": times["p99"],
+                "u0_gap_median": float(np.median(gaps)) if gaps.size else float("nan"),
+                "u0_gap_p99": float(np.percentile(gaps, 99)) if gaps.size else float("nan"),
+                "u0_gap_max": float(gaps.max()) if gaps.size else float("nan"),
+            }
+        )
+    return out

@@ -41,10 +41,10 @@ TICK_FIELDS = (
 )
 
 
-def recorded_config(problem_set: ProblemSet, solver: str) -> FilterConfig:
-    """The FilterConfig the set was recorded with, with ``solver`` as backend."""
+def recorded_config(problem_set: ProblemSet, solver: str | None = None) -> FilterConfig:
+    """The FilterConfig the set was recorded with, with ``solver`` as backend if given."""
     config = FilterConfig.from_dict(tomllib.loads(problem_set.config_toml))
-    return dataclasses.replace(config, solver=solver)
+    return config if solver is None else dataclasses.replace(config, solver=solver)
 
 
 @dataclass

@@ -137,6 +137,7 @@ def test_quick_run_writes_every_output(quick_run: Path):
         "tick_summary.csv",
         "samples.csv",
         "ticks.csv",
+        "nlp.csv",
         "percentiles.png",
         "profiles.png",
     ):
@@ -170,4 +171,7 @@ def test_quick_run_numbers_are_sane(quick_run: Path):
     names = {row["backend"] for row in rows}
     assert {"qpsolvers:daqp", "filter:daqp", "filter:osqp", "casadi:qpoases"} <= names
     assert results["recommendation"]["backend"] is not None
+    for row in results["nlp"]:
+        assert row["compared"] + row["failures"] > 0
+        assert row["u0_gap_max"] >= 0.0
     assert math.isfinite(results["duration_s"])
