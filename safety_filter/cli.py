@@ -14,7 +14,15 @@ from . import __version__
 from .exceptions import SafetyFilterError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("zones", "personalize", "verify", "run")
+COMMANDS: tuple[str, ...] = (
+    "demo",
+    "simulate",
+    "plot_field",
+    "zones",
+    "personalize",
+    "verify",
+    "run",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -52,9 +52,9 @@ def _matplotlib():
     return matplotlib, Figure, FigureCanvasAgg
 
 
-def _new_figure(size: tuple[float, float], *, panels: int = 1):
+def _new_figure(size: tuple[float, float], *, panels: int = 1, layout: str | None = "constrained"):
     _, figure_cls, canvas_cls = _matplotlib()
-    fig = figure_cls(figsize=size, layout="constrained")
+    fig = figure_cls(figsize=size, layout=layout)
     canvas_cls(fig)
     axes = fig.subplots(1, panels, squeeze=False)[0]
     return fig, axes
@@ -91,30 +91,40 @@ def zone_bounds_towards(person: Person, point, params: ProxemicParams) -> list[f
     return [float(d_safety[0]) * params.phi**i for i in range(5)]
 
 
-def _draw_zones(ax, person: Person, params: ProxemicParams, *, alpha: float = 0.45) -> list:
-    """Fill each zone's ring (between consecutive boundaries) in its colour."""
+def _zone_patches(person: Person, params: ProxemicParams, *, samples: int = 121) -> list:
+    """One patch per zone ring (between consecutive boundaries), coloured red to green."""
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path as MplPath
 
-    outlines = zone_outlines(person, params)
+    outlines = zone_outlines(person, params, samples=samples)
+    line = [MplPath.MOVETO, *[MplPath.LINETO] * (samples - 1)]
     patches = []
     for i in range(5):
-        outer = outlines[i]
-        parts = [outer]
-        codes = [MplPath.MOVETO, *[MplPath.LINETO] * (len(outer) - 1)]
+        parts, codes = [outlines[i]], list(line)
         if i > 0:
             parts.append(outlines[i - 1][::-1])
-            codes += [MplPath.MOVETO, *[MplPath.LINETO] * (len(outer) - 1)]
-        patch = PathPatch(
-            MplPath(np.concatenate(parts), codes),
-            facecolor=ZONE_COLOURS[i],
-            alpha=alpha,
-            lw=0,
-            zorder=1,
-        )
-        ax.add_patch(patch)
-        patches.append(patch)
+            codes += line
+        patches.append(PathPatch(MplPath(np.concatenate(parts), codes), facecolor=ZONE_COLOURS[i]))
     return patches
+
+
+#: With more people than this in view, only the three inner zones are drawn (readability).
+CROWD_SIZE: int = 4
+
+
+def _draw_zones(ax, people: list[Person], params: ProxemicParams, *, alpha: float = 0.45) -> None:
+    """All people's zone rings as one collection (no autoscaling: the caller sets the view).
+
+    In a crowd (more than :data:`CROWD_SIZE` people) only the safety, physical-interaction and
+    near-social rings are drawn, or the picture turns into one green blur.
+    """
+    from matplotlib.collections import PatchCollection
+
+    rings = 5 if len(people) <= CROWD_SIZE else 3
+    patches = [patch for person in people for patch in _zone_patches(person, params)[:rings]]
+    if patches:
+        collection = PatchCollection(patches, match_original=True, alpha=alpha, lw=0, zorder=1)
+        ax.add_collection(collection, autolim=False)
 
 
 def _draw_robot(ax, x: float, y: float, yaw: float, size: float = 0.45) -> None:
@@ -192,41 +202,67 @@ def _reference_person(log: RunLog, k: int) -> int | str | None:
     return min(people, key=lambda r: math.hypot(r["x"] - x, r["y"] - y))["id"]
 
 
-def _top_down(ax, log: RunLog, k: int, *, trail_to: int | None = None, view: tuple | None = None):
-    params = log.params
-    pos = log.robot_position
-    last = len(log.ticks) - 1 if trail_to is None else trail_to
-    x, y = pos[k]
-    yaw = log.robot("yaw")[k]
-    _draw_fov(ax, x, y, yaw)
-    for track in log.people_tracks().values():
-        shown = track.tick <= last
-        if np.any(shown):
-            ax.plot(*track.position[shown].T, color=PERSON_PATH_COLOUR, lw=1.2, zorder=3)
-    for person in _people_at(log, k):
-        _draw_zones(ax, person, params)
-        ax.plot(*person.position, "o", color=PERSON_PATH_COLOUR, ms=5, zorder=4)
-        if person.speed > 0.05:
-            ax.arrow(
-                *person.position,
-                *(0.6 * np.asarray(person.velocity)),
-                width=0.03,
-                color="black",
-                zorder=4,
-            )
-    ax.plot(*pos[: last + 1].T, color="black", lw=1.5, zorder=3, label="robot path")
-    ax.plot(*pos[0], "s", color="grey", ms=6, zorder=3, label="robot start")
-    _draw_robot(ax, x, y, yaw)
+def _top_down(ax, log: RunLog, k: int, *, view: tuple) -> None:
+    """The whole top-down view at tick ``k`` with the full paths."""
+    _top_down_static(ax, log, view)
+    _top_down_moment(ax, log, k, last=len(log.ticks) - 1, view=view, tracks=log.people_tracks())
+
+
+def _top_down_static(ax, log: RunLog, view: tuple) -> None:
+    """What does not change over a run: start, goal, axes."""
+    ax.plot(*log.robot_position[0], "s", color="grey", ms=6, zorder=3, label="robot start")
     goal = log.header.get("goal")
     if goal is not None:
         ax.plot(*goal, "x", color="black", ms=8, zorder=3, label="goal")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    if view is not None:
-        ax.set_xlim(view[0], view[1])
-        ax.set_ylim(view[2], view[3])
+    ax.set_xlim(view[0], view[1])
+    ax.set_ylim(view[2], view[3])
     ax.grid(alpha=0.3)
+
+
+def _top_down_moment(ax, log: RunLog, k: int, *, last: int, view: tuple, tracks: dict) -> None:
+    """Zones, people, robot and field of view at tick ``k``; paths up to tick ``last``."""
+    params = log.params
+    pos = log.robot_position
+    x, y = pos[k]
+    yaw = log.robot("yaw")[k]
+    _draw_fov(ax, x, y, yaw)
+    for track in tracks.values():
+        shown = track.tick <= last
+        if np.any(shown):
+            ax.plot(*track.position[shown].T, color=PERSON_PATH_COLOUR, lw=1.2, zorder=3)
+    people = [p for p in _people_at(log, k) if _in_view(p.position, view, 3.0)]
+    _draw_zones(ax, people, params)
+    if people:
+        xy = np.array([p.position for p in people])
+        ax.scatter(xy[:, 0], xy[:, 1], s=22, color=PERSON_PATH_COLOUR, zorder=4)
+        moving = [p for p in people if p.speed > 0.05]
+        if moving:
+            base = np.array([p.position for p in moving])
+            arrow = 0.6 * np.array([p.velocity for p in moving])  # 0.6 s of walking [m]
+            ax.quiver(
+                base[:, 0],
+                base[:, 1],
+                arrow[:, 0],
+                arrow[:, 1],
+                angles="xy",
+                scale_units="xy",
+                scale=1.0,
+                width=0.004,
+                color="black",
+                zorder=4,
+            )
+    ax.plot(*pos[: last + 1].T, color="black", lw=1.5, zorder=3, label="robot path")
+    _draw_robot(ax, x, y, yaw)
+
+
+def _in_view(point, view: tuple, margin: float) -> bool:
+    return (
+        view[0] - margin <= point[0] <= view[1] + margin
+        and view[2] - margin <= point[1] <= view[3] + margin
+    )
 
 
 def _zone_legend(ax):
@@ -337,6 +373,7 @@ def _speed_profile(ax, log: RunLog, ref: int | str, k_snapshot: int) -> None:
     ax.set_xlim(top, 0.0)
     ax.set_ylim(0.0, max(1.05 * float(max(speed.max(), nominal.max())), 0.1))
     ax.set_xlabel(f"distance to person {ref} [m]  (robot approaches to the right)")
+    ax.set_title(f"robot speed against distance (zones as at t = {log.t[k_snapshot]:.1f} s)")
     ax.set_ylabel("speed [m/s]")
     ax.legend(loc="lower left", fontsize=8)
     ax.grid(alpha=0.3)
@@ -347,50 +384,96 @@ def animate_run(
 ) -> Path:
     """Animate the top-down view of a run; ``.gif`` via pillow, ``.mp4`` via ffmpeg.
 
-    Frames are evenly spaced ticks, at most ``max_frames``. Returns the path written.
+    Frames are evenly spaced ticks, at most ``max_frames``, shown at ``fps`` frames per second.
+    The axes are rendered once and each frame draws only what moves (blitting), so a GIF of 80
+    frames takes a few seconds. Returns the path written.
 
     Raises:
         MissingDependencyError: matplotlib (or pillow for GIF) missing.
-        InvalidInputError: unknown suffix, or ``.mp4`` without ffmpeg on the PATH.
+        InvalidInputError: unknown suffix, ``.mp4`` without ffmpeg on the PATH, or an empty log.
     """
-    from matplotlib import animation
-
+    _matplotlib()
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix == ".gif":
-        try:
-            import PIL  # noqa: F401
-        except ImportError as err:
-            raise MissingDependencyError("pillow", "plot", "GIF animations") from err
-        writer = animation.PillowWriter(fps=fps)
-    elif suffix == ".mp4":
-        if shutil.which("ffmpeg") is None:
-            raise InvalidInputError("path", "MP4 needs ffmpeg on the PATH; write a .gif instead")
-        writer = animation.FFMpegWriter(fps=fps)
-    else:
+    if suffix not in (".gif", ".mp4"):
         raise InvalidInputError("path", f"expected a .gif or .mp4 file, got {path.name!r}")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise InvalidInputError("path", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+    try:
+        from PIL import Image
+    except ImportError as err:
+        raise MissingDependencyError("pillow", "plot", "animations") from err
     if not log.ticks:
         raise InvalidInputError("log", "the run log has no ticks")
     frames = np.unique(
         np.linspace(0, len(log.ticks) - 1, min(max_frames, len(log.ticks))).astype(int)
     )
     view = _view(log)
-    fig, (ax,) = _new_figure((7.0, 5.0))
+    tracks = log.people_tracks()
+    fig, (ax,) = _new_figure((7.0, 5.0), layout=None)
+    fig.set_dpi(dpi)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.1, top=0.92)
+    _top_down_static(ax, log, view)
+    ax.set_title(_title(log))
+    kinds = ("lines", "patches", "collections", "texts")
+    static = {kind: len(getattr(ax, kind)) for kind in kinds}
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
 
-    def draw(k: int):
-        ax.clear()
-        _top_down(ax, log, int(k), trail_to=int(k), view=view)
+    images = []
+    for k in frames:
+        for kind, keep in static.items():
+            for artist in list(getattr(ax, kind))[keep:]:
+                artist.remove()
+        _top_down_moment(ax, log, int(k), last=int(k), view=view, tracks=tracks)
         tick = log.ticks[int(k)]
         speed = math.hypot(tick["robot"]["vx"], tick["robot"]["vy"])
-        ax.set_title(
-            f"{_title(log)}   t = {tick['t']:5.1f} s   speed {speed:4.2f} m/s   {tick['status']}"
+        ax.text(
+            0.01,
+            0.99,
+            f"t = {tick['t']:5.1f} s   speed {speed:4.2f} m/s   {tick['status']}",
+            transform=ax.transAxes,
+            va="top",
+            fontsize=9,
+            bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+            zorder=10,
         )
-        return []
-
-    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+        canvas.restore_region(background)
+        moving = [a for kind in kinds for a in list(getattr(ax, kind))[static[kind] :]]
+        for artist in sorted(moving, key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
+        width, height = canvas.get_width_height()
+        images.append(
+            Image.frombuffer("RGBA", (width, height), bytes(canvas.buffer_rgba())).convert("RGB")
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
-    movie.save(str(path), writer=writer, dpi=dpi)
+    if suffix == ".gif":
+        images[0].save(
+            path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
+        )
+    else:
+        _write_mp4(path, images, fps)
     return path
+
+
+def _write_mp4(path: Path, images: list, fps: int) -> None:
+    """Encode RGB frames with ffmpeg (H.264, yuv420p)."""
+    import subprocess
+
+    width, height = images[0].size
+    command = [
+        "ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+        "-s", f"{width}x{height}", "-r", str(fps), "-i", "-",
+        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(path),
+    ]  # fmt: skip
+    data = b"".join(image.tobytes() for image in images)
+    done = subprocess.run(command, input=data, capture_output=True, timeout=120, check=False)
+    if done.returncode != 0:
+        message = done.stderr.decode(errors="replace").strip().splitlines()
+        raise InvalidInputError(
+            "path", f"ffmpeg failed: {message[-1] if message else done.returncode}"
+        )
 
 
 def plot_speed_field(

@@ -15,7 +15,8 @@ def observe_walk(perception: Perception, ticks: int, dt: float = 0.05):
 
 def test_latency_delays_what_is_seen():
     seen = observe_walk(Perception(PerceptionSettings(latency=0.15)), 20)
-    assert seen[0] == [] and seen[2] == []  # nothing 0.15 s old yet
+    # Nothing 0.15 s old yet: the start of the run is seen (the tracker ran before).
+    assert seen[0][0].position == seen[2][0].position == (0.0, 0.0)
     assert seen[3][0].position == pytest.approx((0.0, 0.0))  # at t = 0.15 the t = 0 snapshot
     assert seen[19][0].position == pytest.approx((0.8, 0.0))  # t = 0.95 sees t = 0.80
 

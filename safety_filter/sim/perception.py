@@ -3,9 +3,10 @@
 Each tick the true people are recorded; the filter sees the snapshot taken ``latency`` [s] ago
 (the paper's system reaction time t1 = 0.15 s by default), with independent Gaussian noise on
 each position and velocity component, and each person missing from that tick's list with
-probability ``dropout`` (a tracker that lost them). Until a snapshot that old exists the robot
-sees nobody. All randomness comes from one seeded generator, drawn in a fixed order, so a run is
-reproducible.
+probability ``dropout`` (a tracker that lost them). Until a snapshot that old exists (the
+first ``latency`` seconds of a run) the robot sees the oldest one, the start of the run: a
+tracker runs before the robot moves, so the robot never starts blind. All randomness comes
+from one seeded generator, drawn in a fixed order, so a run is reproducible.
 """
 
 from __future__ import annotations
@@ -73,7 +74,7 @@ class Perception:
             snapshot = self._history[0][1]
             break
         if snapshot is None:
-            return []
+            snapshot = self._history[0][1]
         return [person for person in (self._corrupt(p) for p in snapshot) if person is not None]
 
     def _corrupt(self, person: Person) -> Person | None:

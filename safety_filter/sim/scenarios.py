@@ -10,8 +10,8 @@ paper's A = 1 m/s) and knows nothing about people: keeping the distances is the 
   walks 4 m towards the robot at 0.8 m/s and stops.
 - ``crossing``: a person crosses the robot's straight 12 m path at 1.0 m/s, timed to meet it.
 - ``passing``: a person walks towards the robot at 1.0 m/s, 1.2 m to the side of its path.
-- ``overtaking``: a person walks the robot's way at 0.5 m/s; the robot's waypoints overtake them
-  1.5 m to the side.
+- ``overtaking``: a person walks the robot's way at 0.4 m/s; the robot's waypoints overtake them
+  2 m to the side and rejoin the line 8 m ahead.
 - ``group``: four reactive (social-force) walkers cross the robot's path together.
 - ``crowd-replay``: the robot crosses a recorded scene along its long side: by default the ETH/UCY
   ``crowds_zara01`` file from ``<repo>/../shared/data/pedestrians`` when present, else the
@@ -178,10 +178,10 @@ def _passing(ctx: ScenarioContext) -> ScenarioSetup:
 
 
 def _overtaking(ctx: ScenarioContext) -> ScenarioSetup:
-    goal = (16.0, 0.0)
-    person = WaypointWalker(1, ((3.0, 0.0), (25.0, 0.0)), 0.5)
+    goal = (18.0, 0.0)
+    person = WaypointWalker(1, ((2.0, 0.0), (30.0, 0.0)), 0.4)
     planner = WaypointFollower(
-        [(1.5, 0.0), (4.0, 1.5), (12.0, 1.5), goal],
+        [(1.0, 0.0), (4.0, 2.0), (14.0, 2.0), goal],
         ctx.cruise_speed,
         ctx.holonomic,
         tolerance=0.05,
@@ -246,7 +246,7 @@ SCENARIOS: dict[str, Scenario] = {
         ),
         Scenario("crossing", "a person crosses the robot's path", 20.0, _crossing),
         Scenario("passing", "a person walks past the robot the other way", 20.0, _passing),
-        Scenario("overtaking", "the robot overtakes a slower person", 25.0, _overtaking),
+        Scenario("overtaking", "the robot overtakes a slower person", 30.0, _overtaking),
         Scenario("group", "a group of four walkers crosses the robot's path", 22.0, _group),
         Scenario("crowd-replay", "the robot crosses a replayed crowd", 25.0, _crowd_replay),
     )

@@ -64,6 +64,11 @@ def proxemic_params(safety_filter: Any) -> ProxemicParams:
     return safety_filter.config.proxemics
 
 
+def _status(status: Any) -> str:
+    """The filter's status as its plain string value ("free", "constrained", ...)."""
+    return str(getattr(status, "value", status))
+
+
 def _person_record(person: Person) -> dict[str, Any]:
     return {
         "id": person.id,
@@ -92,6 +97,9 @@ class Simulation:
         log_path: JSON Lines file written tick by tick; None keeps the log in memory only.
         metadata: extra header fields (scenario name, robot, seed, goal, ...).
         goal: (x, y) [m] for the time-to-goal metric. goal_tolerance: [m].
+        base: what executes the commands: any object with a ``state`` (RobotState) property
+            and ``step(command, dt)``; default a :class:`~.kinematics.SimulatedBase` with the
+            profile's limits starting at ``robot`` (a platform client can stand in for it).
     """
 
     def __init__(
@@ -108,13 +116,14 @@ class Simulation:
         metadata: dict[str, Any] | None = None,
         goal: tuple[float, float] | None = None,
         goal_tolerance: float = 0.3,
+        base: Any = None,
     ) -> None:
         if not (math.isfinite(duration) and duration > 0):
             raise InvalidInputError("Simulation.duration", f"must be > 0 [s], got {duration}")
         self.filter = safety_filter
         self.dt = float(safety_filter.config.dt)
         self.profile = safety_filter.profile
-        self.base = SimulatedBase(BaseLimits.from_profile(self.profile), robot)
+        self.base = base or SimulatedBase(BaseLimits.from_profile(self.profile), robot)
         self.people_models = tuple(people)
         self.planner = planner
         self.duration = float(duration)
@@ -178,7 +187,7 @@ class Simulation:
                     },
                     "nominal": list(nominal.as_tuple()),
                     "command": list(result.command.as_tuple()),
-                    "status": str(result.status),
+                    "status": _status(result.status),
                     "reason": jsonable(result.reason),
                     "tick_time": tick_time,
                     "people": [_person_record(p) for p in truth],

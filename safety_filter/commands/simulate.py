@@ -1,0 +1,157 @@
+"""``safety-filter simulate``: run a named scenario through the filter; metrics as text or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..exceptions import ConfigError
+
+#: Display names of the robot profiles.
+ROBOT_NAMES: dict[str, str] = {"scout_mini": "Scout Mini", "go1": "Go1"}
+#: Progress is reported on stderr every this many simulated seconds.
+PROGRESS_EVERY: float = 5.0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from ..sim.scenarios import ROBOTS, SCENARIOS
+
+    parser = subparsers.add_parser(
+        "simulate",
+        help="run a scenario in closed loop and report its metrics",
+        description="Scenarios: " + ", ".join(SCENARIOS) + ". Units: SI.",
+    )
+    parser.add_argument("--scenario", required=True, help="scenario name (see above)")
+    parser.add_argument(
+        "--robot", default="scout_mini", help=f"{' or '.join(ROBOTS)} (default scout_mini)"
+    )
+    parser.add_argument(
+        "--people-file", type=Path, help="trajectory file (ETH/UCY .txt or CSV) for crowd-replay"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of perception noise/dropout (default 0)"
+    )
+    parser.add_argument(
+        "--duration", type=float, help="simulated time [s] (default: the scenario's)"
+    )
+    parser.add_argument("--noise", type=float, default=0.0, help="position noise std per axis [m]")
+    parser.add_argument(
+        "--velocity-noise", type=float, default=0.0, help="velocity noise std [m/s]"
+    )
+    parser.add_argument(
+        "--dropout", type=float, default=0.0, help="per-tick detection dropout [0, 1)"
+    )
+    parser.add_argument(
+        "--latency", type=float, help="perception latency [s] (default: profile t1)"
+    )
+    parser.add_argument("--out", type=Path, help="folder for the log (.jsonl), metrics and figure")
+    parser.add_argument(
+        "--animate", action="store_true", help="also write a GIF animation to --out"
+    )
+    parser.add_argument("--no-settle", action="store_true", help="run the full duration")
+    parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    parser.set_defaults(func=run)
+
+
+def summary_lines(metrics) -> list[str]:
+    """A short human-readable account of a run's metrics."""
+    m = metrics
+    robot = ROBOT_NAMES.get(m.robot, m.robot)
+    lines = [f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated, {m.ticks} ticks"]
+    if m.stop_distance is not None:
+        zone = (m.stop_zone or "?").replace("_", "-")
+        lines.append(
+            f"robot stopped {m.stop_distance:.2f} m from the engaged person, "
+            f"in the {zone} zone, after {m.time_to_stop:.1f} s"
+        )
+    elif m.time_to_stop is not None:
+        lines.append(f"robot came to rest after {m.time_to_stop:.1f} s")
+    if m.time_to_goal is not None:
+        lines.append(f"goal reached after {m.time_to_goal:.1f} s")
+    if m.min_separation is not None:
+        inside = m.ticks_inside_safety_moving_towards
+        verdict = (
+            "never inside a safety distance while approaching"
+            if inside == 0
+            else f"INSIDE a safety distance while approaching on {inside} ticks"
+        )
+        lines.append(
+            f"minimum separation {m.min_separation:.2f} m "
+            f"(margin to the safety distance {m.min_safety_margin:+.2f} m)"
+        )
+        lines.append(verdict)
+    if m.tick_time_p50 is not None:
+        ms = 1e3
+        lines.append(
+            f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
+            f" max {m.tick_time_max * ms:.2f} ms; fallback stops {m.fallback_count}"
+        )
+    return lines
+
+
+def _progress(prefix: str):
+    next_report = [PROGRESS_EVERY]
+
+    def report(t: float, duration: float) -> None:
+        if t + 1e-9 >= next_report[0]:
+            print(f"{prefix}: t = {t:.0f} s of {duration:.0f} s", file=sys.stderr, flush=True)
+            next_report[0] += PROGRESS_EVERY
+
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..sim import PerceptionSettings, run_scenario
+    from ..sim.scenarios import SCENARIOS
+
+    if args.scenario not in SCENARIOS:
+        raise ConfigError(
+            f"unknown scenario {args.scenario!r}; expected one of {', '.join(SCENARIOS)}"
+        )
+    perception = None
+    if args.latency is not None or args.noise or args.velocity_noise or args.dropout:
+        from ..config import FilterConfig
+
+        latency = (
+            args.latency if args.latency is not None else FilterConfig(robot=args.robot).profile.t1
+        )
+        perception = PerceptionSettings(latency, args.noise, args.velocity_noise, args.dropout)
+    out = args.out
+    try:
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        stem = f"{args.scenario}-{args.robot}"
+        result = run_scenario(
+            args.scenario,
+            robot=args.robot,
+            seed=args.seed,
+            duration=args.duration,
+            people_file=args.people_file,
+            perception=perception,
+            log_path=None if out is None else out / f"{stem}.jsonl",
+            settle=not args.no_settle,
+            progress=_progress("safety-filter simulate"),
+        )
+        written = []
+        if out is not None:
+            from .. import viz
+
+            (out / f"{stem}-metrics.json").write_text(result.metrics.to_json(indent=2) + "\n")
+            viz.plot_run(result.log, out / f"{stem}.png")
+            written = [f"{stem}.jsonl", f"{stem}-metrics.json", f"{stem}.png"]
+            if args.animate:
+                viz.animate_run(result.log, out / f"{stem}.gif")
+                written.append(f"{stem}.gif")
+    except OSError as err:
+        print(f"safety-filter simulate: error: {err}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(result.metrics.to_dict(), allow_nan=False))
+        return 0
+    for line in summary_lines(result.metrics):
+        print(line)
+    if written:
+        print(f"wrote {', '.join(written)} in {out}")
+    return 0

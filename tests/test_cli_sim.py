@@ -1,0 +1,118 @@
+"""The demo, simulate and plot-field commands: outputs, JSON on stdout, one-line errors."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import fields
+
+import pytest
+
+from safety_filter.cli import main
+from safety_filter.sim import Metrics
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_json_is_one_object_with_the_metric_keys(capsys, tmp_path):
+    code, out, err = run_cli(
+        capsys, "simulate", "--scenario", "crossing", "--robot", "go1", "--duration", "6", "--json"
+    )
+    assert code == 0
+    data = json.loads(out)  # exactly one JSON document on stdout, nothing else
+    assert set(data) == {f.name for f in fields(Metrics)}
+    assert data["scenario"] == "crossing" and data["robot"] == "go1"
+    assert data["ticks_inside_safety_moving_towards"] == 0
+    assert "Traceback" not in err
+
+
+def test_simulate_writes_log_figure_and_metrics(capsys, tmp_path):
+    out_dir = tmp_path / "out"
+    code, out, _ = run_cli(
+        capsys,
+        "simulate",
+        "--scenario",
+        "approach-standing",
+        "--seed",
+        "2",
+        "--noise",
+        "0.02",
+        "--out",
+        str(out_dir),
+    )
+    assert code == 0
+    stem = "approach-standing-scout_mini"
+    for suffix in (".jsonl", ".png", "-metrics.json"):
+        assert (out_dir / f"{stem}{suffix}").stat().st_size > 0
+    assert "physical-interaction zone" in out
+    metrics = json.loads((out_dir / f"{stem}-metrics.json").read_text())
+    assert metrics["seed"] == 2 and metrics["stop_zone"] == "physical_interaction"
+
+
+def test_simulate_reports_progress_on_stderr(capsys):
+    code, out, err = run_cli(
+        capsys, "simulate", "--scenario", "passing", "--duration", "6", "--json"
+    )
+    assert code == 0
+    assert "t = 5 s of 6 s" in err
+    json.loads(out)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["simulate", "--scenario", "moonwalk"], "unknown scenario 'moonwalk'"),
+        (["simulate", "--scenario", "crossing", "--robot", "r2d2"], "unknown robot"),
+        (
+            ["simulate", "--scenario", "crowd-replay", "--people-file", "/nonexistent.txt"],
+            "no such file",
+        ),
+        (["simulate", "--scenario", "crossing", "--dropout", "1.5"], "dropout"),
+        (["plot-field", "--speed", "-1"], "--speed"),
+    ],
+)
+def test_errors_are_one_line_without_traceback(capsys, argv, needle):
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2
+    assert needle in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert out == ""
+
+
+def test_malformed_people_file_names_file_and_line(capsys, tmp_path):
+    bad = tmp_path / "people.txt"
+    bad.write_text("0 1 0.0 0.0\n10 1 0.4\n")
+    code, _, err = run_cli(
+        capsys, "simulate", "--scenario", "crowd-replay", "--people-file", str(bad)
+    )
+    assert code == 2
+    assert f"{bad}:2:" in err and len(err.strip().splitlines()) == 1
+
+
+def test_unwritable_output_folder_is_a_one_line_error(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code, _, err = run_cli(capsys, "plot-field", "--out", str(blocker / "field.png"))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_demo_writes_figure_and_animation(capsys, tmp_path):
+    out_dir = tmp_path / "demo"
+    code, out, _ = run_cli(capsys, "demo", "--out", str(out_dir))
+    assert code == 0
+    for name in ("approach-walking.png", "approach-walking.gif", "approach-walking.jsonl"):
+        assert (out_dir / name).stat().st_size > 10_000
+    assert "physical-interaction zone" in out
+    assert "minimum separation" in out and "filter tick" in out
+    assert str(out_dir) in out
+
+
+def test_plot_field(capsys, tmp_path):
+    path = tmp_path / "field.png"
+    code, out, _ = run_cli(
+        capsys, "plot-field", "--speed", "1.2", "--heading", "30", "--out", str(path)
+    )
+    assert code == 0 and path.stat().st_size > 20_000 and str(path) in out
