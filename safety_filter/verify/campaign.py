@@ -74,14 +74,17 @@ def load_targets(
     Args:
         config_path: a TOML file with the filter's settings (FilterConfig keys) and optionally
             a ``[verify]`` table (IsoSettings keys) with a ``[verify.plant]`` sub-table.
-        robot: "go1" or "scout_mini"; without a file it selects a default configuration, with a
-            file it must agree with the file's robot. Neither: both default configurations.
+        robot: "go1" or "scout_mini"; it must agree with the file's ``robot`` if the file has
+            one. Without either, both preset robots are verified (with the file's other
+            settings, if any).
         standard: overrides ``[verify] standard``.
     """
     verify: dict[str, Any] = {}
+    data: dict[str, Any] = {}
     if config_path is not None:
         data = read_toml(config_path)
         verify = dict(data.pop("verify", {}) or {})
+    if "robot" in data:
         configs = [FilterConfig.from_dict(data)]
         if robot is not None and configs[0].profile.name != robot:
             raise ConfigError(
@@ -90,7 +93,7 @@ def load_targets(
             )
     else:
         names = [robot] if robot is not None else sorted(PROFILES)
-        configs = [FilterConfig(robot=name) for name in names]
+        configs = [FilterConfig.from_dict({**data, "robot": name}) for name in names]
     plant_overrides = dict(verify.pop("plant", {}) or {})
     if standard is not None:
         verify["standard"] = standard

@@ -58,6 +58,9 @@ class SweepSettings:
         max_position_noise: [m]. max_velocity_noise: [m/s]. max_dropout: probability.
         min_reaction_fraction: the sampled real reaction time lies between this fraction of the
             declared one and the declared one.
+        stepping_out_fraction: share of closed-loop people hidden until the robot is within the
+            filter's budgeted distance plus ``appear_extra`` (see :mod:`.closed_loop`).
+        max_appear_extra: largest ``appear_extra`` [m].
     """
 
     robot_speeds: int = 16
@@ -71,6 +74,8 @@ class SweepSettings:
     max_velocity_noise: float = 0.1
     max_dropout: float = 0.2
     min_reaction_fraction: float = 0.5
+    stepping_out_fraction: float = 0.5
+    max_appear_extra: float = 0.3
 
     @classmethod
     def quick(cls, closed_loop: int = 6) -> SweepSettings:
@@ -133,7 +138,13 @@ def closed_loop_case(
         "position_noise": _r(rng.uniform(0.0, sweep.max_position_noise)),
         "velocity_noise": _r(rng.uniform(0.0, sweep.max_velocity_noise)),
         "dropout": _r(rng.uniform(0.0, sweep.max_dropout)),
+        "appear_extra": -1.0,
     }
+    if rng.random() < sweep.stepping_out_fraction:
+        # A person stepping out is detected within the reaction time (which covers the
+        # tracker's confirmation of a new person); dropout models losing an existing track.
+        params["appear_extra"] = _r(rng.uniform(0.0, sweep.max_appear_extra))
+        params["dropout"] = 0.0
     return Case("closed_loop", robot, params)
 
 

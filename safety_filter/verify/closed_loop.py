@@ -4,7 +4,13 @@ Encounter geometry (world frame): the robot starts at the origin facing +x and i
 planner drives it at ``cruise_speed`` to a goal beyond a conflict point on its path. The person,
 standing there or walking at ``human_speed`` at ``approach_angle_deg`` (0: straight at the robot,
 90: across its path, to the ``side``, 180: the same way), is placed so that both would reach the
-conflict point together, their path shifted sideways by ``lateral_offset``. The robot perceives
+conflict point together, their path shifted sideways by ``lateral_offset``. In a "stepping out"
+case (``appear_extra`` >= 0) the person is hidden (absent, as behind a corner) until the robot
+first comes within the filter's own budgeted distance for the cruise speed, the person's speed
+and the angle (:func:`~.analytic.filter_budget`) plus ``appear_extra`` [m]: the last moment the
+filter promises to cope with, which puts its braking, its reaction-time assumption and its human
+term to the test (the speed-limit field cannot slow the robot for someone it has not seen). The
+robot perceives
 the person through the simulator's perception with the case's noise and dropout and a latency of
 the case's reaction time minus one control period (the loop's sampling adds up to one period, so
 the robot starts reacting at most ``reaction_time`` after a movement).
@@ -18,18 +24,25 @@ violation (speed and separation monitoring requires the robot to stop, not the p
 
 from __future__ import annotations
 
+import logging
 import math
 import zlib
 from typing import Any
 
 from ..config import FilterConfig
-from ..types import RobotState
+from ..sim.people import PeopleModel
+from ..types import Person, RobotState
+from .analytic import filter_budget
 from .cases import Case
 from .requirement import requirement
 from .settings import IsoSettings, Plant
 
-#: Robot speed towards a person [m/s] above which the robot counts as approaching them.
-MOVING = 1e-3
+#: Standstill tolerance: robot speed towards a person [m/s] above which it counts as approaching.
+#: At the end of a jerk-limited stop the speed decays through a few mm/s; a person walking into
+#: a robot in that tail is not the robot approaching them (0.02 m/s moves 1 mm per 0.05 s tick).
+MOVING = 0.02
+#: Deceleration towards a person [m/s^2] above which the robot counts as braking.
+BRAKING = 0.05
 
 
 def encounter(case: Case, config: FilterConfig) -> dict[str, Any]:
@@ -37,7 +50,7 @@ def encounter(case: Case, config: FilterConfig) -> dict[str, Any]:
     p = case.params
     profile = config.profile
     cruise = p["cruise_speed"]
-    conflict_x = 3.0 + 1.5 * cruise
+    conflict_x = 2.5 + cruise
     meet_time = conflict_x / cruise + cruise / (2.0 * profile.max_acceleration[0])
     direction = p["side"] * (math.pi - math.radians(p["approach_angle_deg"]))
     ux, uy = math.cos(direction), math.sin(direction)
@@ -52,8 +65,29 @@ def encounter(case: Case, config: FilterConfig) -> dict[str, Any]:
         "person_velocity": (ux * v, uy * v),
         "person_heading": direction,
         "goal": (conflict_x + 4.0, 0.0),
-        "duration": meet_time + 5.0,
+        "duration": meet_time + 3.0,
     }
+
+
+class SteppingOut(PeopleModel):
+    """People of ``inner`` who stay hidden until the robot first comes within ``distance`` [m]
+    (sensor origin to centroid) of one of them; from then on they are present."""
+
+    def __init__(self, inner: PeopleModel, distance: float) -> None:
+        self.inner = inner
+        self.distance = float(distance)
+        self.visible = False
+
+    def people(self, t: float) -> list[Person]:
+        return self.inner.people(t) if self.visible else []
+
+    def advance(self, t: float, dt: float, robot: RobotState) -> None:
+        self.inner.advance(t, dt, robot)
+        if not self.visible:
+            self.visible = any(
+                math.dist(person.position, robot.position) <= self.distance
+                for person in self.inner.people(t + dt)
+            )
 
 
 def _case_seed(case: Case) -> int:
@@ -70,10 +104,14 @@ def simulate(case: Case, config: FilterConfig):
 
     p = case.params
     layout = encounter(case, config)
+    person: PeopleModel
     if p["human_speed"] > 0:
         person = ConstantVelocity(1, layout["person_start"], layout["person_velocity"])
     else:
         person = Standing(1, layout["person_start"], heading=math.pi)
+    if p["appear_extra"] >= 0:
+        budget = filter_budget(config, p["cruise_speed"], p["human_speed"], p["approach_angle_deg"])
+        person = SteppingOut(person, budget["total"] + p["appear_extra"])
     perception = Perception(
         PerceptionSettings(
             latency=max(p["reaction_time"] - config.dt, 0.0),
@@ -98,39 +136,70 @@ def simulate(case: Case, config: FilterConfig):
         metadata={"case_id": case.id},
         goal=goal,
     )
-    return simulation.run()
+    # The filter logs every emergency stop; the campaign counts them (fallback_ticks) instead.
+    filter_log = logging.getLogger("safety_filter.filter")
+    level = filter_log.level
+    filter_log.setLevel(logging.ERROR)
+    try:
+        return simulation.run()
+    finally:
+        filter_log.setLevel(level)
 
 
-def judge(ticks: list[dict[str, Any]], plant: Plant, iso: IsoSettings) -> dict[str, Any]:
-    """Per-tick ISO margins of a run log's ticks (see the module docstring)."""
+def _status(text: str) -> str:
+    """The filter status' value from a log entry ("stop" or "FilterStatus.STOP")."""
+    return text.rsplit(".", 1)[-1].lower()
+
+
+def judge(ticks: list[dict[str, Any]], plant: Plant, iso: IsoSettings, dt: float) -> dict[str, Any]:
+    """Per-tick ISO margins of a run log's ticks (see the module docstring).
+
+    - The stop the requirement assumes starts from the robot's state: its speed towards the
+      person and the acceleration it applies over the tick (the command it was given). While
+      that is braking (slowing down towards the person by more than ``BRAKING``) the stop is
+      under way, so the reaction term is one control period ``dt`` [s] instead of T_r.
+    - During the first T_r after a person appears (steps out), the robot cannot yet know of
+      them: the requirement applies from then on (ISO's S_p is the distance at detection).
+    """
     worst: dict[str, Any] | None = None
     violation_ticks = 0
     min_separation = math.inf
     rest_separation = None
     has_moved = False
     fallback_ticks = 0
-    for tick in ticks:
+    braking_plant = plant.with_(reaction_time=min(dt, plant.reaction_time))
+    # People present from the first tick are known from the start; others from when they appear.
+    appeared: dict[Any, float] = {p["id"]: -math.inf for p in (ticks[0]["people"] if ticks else [])}
+    for k, tick in enumerate(ticks):
         robot = tick["robot"]
         rx, ry, rvx, rvy = robot["x"], robot["y"], robot["vx"], robot["vy"]
         speed = math.hypot(rvx, rvy)
-        fallback_ticks += tick["status"] == "stop"
+        after = ticks[k + 1]["robot"] if k + 1 < len(ticks) else robot
+        ax, ay = (after["vx"] - rvx) / dt, (after["vy"] - rvy) / dt
+        fallback_ticks += _status(tick["status"]) == "stop"
         nearest = math.inf
         for person in tick["people"]:
             dx, dy = person["x"] - rx, person["y"] - ry
             d = math.hypot(dx, dy)
             nearest = min(nearest, d)
-            if d <= 0.0:
+            first = appeared.setdefault(person["id"], tick["t"])
+            if d <= 0.0 or tick["t"] < first + plant.reaction_time - 1e-9:
                 continue
             ex, ey = dx / d, dy / d
             closing = rvx * ex + rvy * ey
             if closing <= MOVING:
                 continue
+            accel = ax * ex + ay * ey
             human = max(-(person["vx"] * ex + person["vy"] * ey), 0.0)
-            need = requirement(closing, human, plant, iso)
+            braking = accel < -BRAKING
+            need = requirement(
+                closing, human, braking_plant if braking else plant, iso, accel=accel
+            )
             required = need.total + plant.robot_size
             margin = d - required
             violation_ticks += margin < 0.0
             if worst is None or margin < worst["margin"]:
+                terms = {f"iso.{k}": round(v, 6) for k, v in need.terms.items()}
                 worst = {
                     "margin": margin,
                     "required": required,
@@ -138,8 +207,7 @@ def judge(ticks: list[dict[str, Any]], plant: Plant, iso: IsoSettings) -> dict[s
                     "human_closing_speed": human,
                     "worst_time": tick["t"],
                     "worst_person": str(person["id"]),
-                    "terms": {f"iso.{k}": round(v, 6) for k, v in need.terms.items()}
-                    | {"separation": round(d, 6)},
+                    "terms": terms | {"separation": round(d, 6), "accel": round(accel, 6)},
                 }
         min_separation = min(min_separation, nearest)
         if speed > MOVING:
@@ -166,7 +234,15 @@ def evaluate_closed_loop(
     """One closed-loop case as a results row (see :data:`~.store.COLUMNS`)."""
     result = simulate(case, config)
     case_plant = plant.with_(reaction_time=case.params["reaction_time"])
-    return {**case.params, **judge(result.log.ticks, case_plant, iso)}
+    return {**case.params, **judge(result.log.ticks, case_plant, iso, config.dt)}
 
 
-__all__ = ["MOVING", "encounter", "evaluate_closed_loop", "judge", "simulate"]
+__all__ = [
+    "BRAKING",
+    "MOVING",
+    "SteppingOut",
+    "encounter",
+    "evaluate_closed_loop",
+    "judge",
+    "simulate",
+]

@@ -20,7 +20,7 @@ reaction time T_r and its jerk-limited stop (ruckig, exact).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..exceptions import InvalidInputError
 from ..iso import intrusion_distance, iso15066_separation
@@ -52,30 +52,50 @@ class Requirement:
     applicable: bool = True
 
 
-def stop_time(speed: float, plant: Plant) -> float:
-    """Duration [s] of the real robot's jerk-limited stop from ``speed`` [m/s] (ruckig)."""
-    return float(stop_trajectory(max(speed, 0.0), decel=plant.decel, jerk=plant.jerk).duration)
+def stop_time(speed: float, plant: Plant, accel: float = 0.0) -> float:
+    """Duration [s] of the real robot's jerk-limited stop from ``speed`` [m/s] and ``accel``
+    [m/s^2] (negative: already braking) (ruckig)."""
+    trajectory = stop_trajectory(max(speed, 0.0), decel=plant.decel, jerk=plant.jerk, accel=accel)
+    return float(trajectory.duration)
+
+
+def stop_distance(speed: float, plant: Plant, accel: float = 0.0) -> float:
+    """Travel [m] of the real robot's jerk-limited stop from ``speed`` and ``accel`` (ruckig)."""
+    return float(
+        stopping_distance(max(speed, 0.0), decel=plant.decel, jerk=plant.jerk, accel=accel)
+    )
 
 
 def iso15066_requirement(
-    robot_speed: float, human_speed: float, plant: Plant, iso: IsoSettings, *, close: bool = False
+    robot_speed: float,
+    human_speed: float,
+    plant: Plant,
+    iso: IsoSettings,
+    *,
+    close: bool = False,
+    accel: float = 0.0,
 ) -> Requirement:
     """ISO/TS 15066 S_p [m] for a robot closing at ``robot_speed`` and a person at ``human_speed``.
 
     Speeds are the components towards each other [m/s]; negative counts as 0. ``close``: the
     person moves faster than the declared maximum, which the standards allow only while the
-    required distance is within the close range (else the case is not applicable).
+    required distance is within the close range (else the case is not applicable). ``accel``:
+    the robot's acceleration towards the person [m/s^2]; the stop starts from it.
     """
+    speed = max(robot_speed, 0.0)
     sep = iso15066_separation(
-        robot_speed=max(robot_speed, 0.0),
+        robot_speed=speed,
         reaction_time=plant.reaction_time,
         decel=plant.decel,
         jerk=plant.jerk,
         human_speed=max(human_speed, 0.0),
+        stopping_time=stop_time(speed, plant, accel),
         intrusion=iso.intrusion_distance(),
         human_uncertainty=iso.human_uncertainty,
         robot_uncertainty=iso.robot_uncertainty,
     )
+    if accel != 0.0:
+        sep = replace(sep, robot_stopping_distance=stop_distance(speed, plant, accel))
     terms = {
         "S_h": sep.human_travel,
         "S_r": sep.robot_reaction_travel,
@@ -90,16 +110,22 @@ def iso15066_requirement(
 
 
 def iso13855_requirement(
-    robot_speed: float, human_speed: float, plant: Plant, iso: IsoSettings, *, close: bool = False
+    robot_speed: float,
+    human_speed: float,
+    plant: Plant,
+    iso: IsoSettings,
+    *,
+    close: bool = False,
+    accel: float = 0.0,
 ) -> Requirement:
     """ISO 13855 S = K T + C [m] (K the person's approach speed) plus the robot's own travel.
 
-    ``close`` as for :func:`iso15066_requirement`; it also selects the orthogonal approach's
-    floor of S (0.1 m with K = 2000 mm/s, else 0.5 m).
+    ``close`` and ``accel`` as for :func:`iso15066_requirement`; ``close`` also selects the
+    orthogonal approach's floor of S (0.1 m with K = 2000 mm/s, else 0.5 m).
     """
     speed = max(robot_speed, 0.0)
     v_h = max(human_speed, 0.0)
-    t_s = stop_time(speed, plant)
+    t_s = stop_time(speed, plant, accel)
     big_t = plant.reaction_time + t_s
     if iso.approach == "parallel":
         c = intrusion_distance(height=iso.detection_height)
@@ -109,7 +135,7 @@ def iso13855_requirement(
         floor = _FLOOR_CLOSE if close else _FLOOR_FAR
         s_human = max(v_h * big_t + c, floor)
     s_r = speed * plant.reaction_time
-    s_s = float(stopping_distance(speed, decel=plant.decel, jerk=plant.jerk))
+    s_s = stop_distance(speed, plant, accel)
     total = s_human + s_r + s_s + iso.human_uncertainty + iso.robot_uncertainty
     terms = {
         "KT": v_h * big_t,
@@ -126,15 +152,25 @@ def iso13855_requirement(
 
 
 def requirement(
-    robot_speed: float, human_speed: float, plant: Plant, iso: IsoSettings, *, close: bool = False
+    robot_speed: float,
+    human_speed: float,
+    plant: Plant,
+    iso: IsoSettings,
+    *,
+    close: bool = False,
+    accel: float = 0.0,
 ) -> Requirement:
     """The required separation [m] of ``iso.standard`` (see the module docstring)."""
-    for name, value in (("robot_speed", robot_speed), ("human_speed", human_speed)):
+    for name, value in (
+        ("robot_speed", robot_speed),
+        ("human_speed", human_speed),
+        ("accel", accel),
+    ):
         if not math.isfinite(value):
             raise InvalidInputError(name, f"must be finite, got {value}")
     if iso.standard == "iso13855":
-        return iso13855_requirement(robot_speed, human_speed, plant, iso, close=close)
-    return iso15066_requirement(robot_speed, human_speed, plant, iso, close=close)
+        return iso13855_requirement(robot_speed, human_speed, plant, iso, close=close, accel=accel)
+    return iso15066_requirement(robot_speed, human_speed, plant, iso, close=close, accel=accel)
 
 
 __all__ = [
@@ -143,5 +179,6 @@ __all__ = [
     "iso13855_requirement",
     "iso15066_requirement",
     "requirement",
+    "stop_distance",
     "stop_time",
 ]

@@ -42,6 +42,7 @@ COLUMNS: dict[str, type] = {
     "position_noise": float,
     "velocity_noise": float,
     "dropout": float,
+    "appear_extra": float,
     "index": int,
     "seed": int,
     "min_separation": float,
