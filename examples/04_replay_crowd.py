@@ -19,7 +19,7 @@ def main(people_file: str | None = None) -> None:
         "crowd-replay",
         robot="go1",
         seed=1,
-        duration=15.0,
+        duration=10.0,
         people_file=people_file,
         perception=tracker,
     )

@@ -2,9 +2,7 @@
 
 Done-when checks of the simulation issue: in approach-standing the robot stops inside the
 physical-interaction zone of the standing person (paper Fig. 9c), and no scenario has a tick
-inside a safety distance while the robot moves towards that person. Durations are cut to the
-part of each scenario where the encounter happens, to keep the suite fast.
-"""
+inside a safety distance while the robot moves towards that person."""
 
 from __future__ import annotations
 
@@ -29,32 +27,22 @@ from safety_filter.sim.metrics import MOVING_TOWARDS, _people_arrays
 from safety_filter.sim.scenarios import default_crowd_file
 from safety_filter.types import Command, RobotState
 
-#: Simulated seconds per scenario that cover its encounter.
-DURATIONS = {
-    "approach-standing": 25.0,  # settles (ends) at about 14 s
-    "approach-walking": 20.0,  # settles at about 11 s
-    "crossing": 10.0,
-    "passing": 10.0,
-    "overtaking": 16.0,
-    "group": 10.0,
-}
+#: Scenarios run to the end (each ends early once settled: at rest at its goal or by the
+#: engaged person). crowd-replay is tested separately below.
+SCRIPTED = ("approach-standing", "approach-walking", "crossing", "passing", "overtaking", "group")
 
 
 @pytest.fixture(scope="module")
 def runs():
-    return {
-        (name, robot): run_scenario(name, robot=robot, duration=DURATIONS[name])
-        for name in DURATIONS
-        for robot in ROBOTS
-    }
+    return {(name, robot): run_scenario(name, robot=robot) for name in SCRIPTED for robot in ROBOTS}
 
 
 def test_every_scenario_is_covered():
-    assert set(DURATIONS) | {"crowd-replay"} == set(SCENARIOS)
+    assert {*SCRIPTED, "crowd-replay"} == set(SCENARIOS)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
-@pytest.mark.parametrize("name", list(DURATIONS))
+@pytest.mark.parametrize("name", SCRIPTED)
 def test_never_inside_a_safety_distance_while_approaching(runs, name, robot):
     m = runs[(name, robot)].metrics
     assert m.ticks_inside_safety_moving_towards == 0
@@ -86,11 +74,12 @@ def test_approach_standing_slows_smoothly_like_fig_9(runs, robot):
     assert np.all(np.diff(speed[inside]) <= 1e-6)  # slowing continuously, never speeding up
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
 @pytest.mark.parametrize("name", ["crossing", "passing", "overtaking", "group"])
-def test_goal_scenarios_get_past_the_people(name):
-    m = run_scenario(name, robot="go1").metrics
+def test_goal_scenarios_get_past_the_people(runs, name, robot):
+    m = runs[(name, robot)].metrics
     assert m.time_to_goal is not None
-    assert m.ticks_inside_safety_moving_towards == 0
+    assert m.min_separation > 1.0  # nobody was brushed past
 
 
 def test_go1_uses_its_lateral_axis_and_scout_does_not(runs):
@@ -187,6 +176,25 @@ def test_log_is_written_incrementally_and_survives_an_interrupt(tmp_path):
     assert len(RunLog.read(path).ticks) == 39
     header = json.loads(path.read_text().splitlines()[0])
     assert header["scenario"] == "interrupt" and header["dt"] == 0.05
+
+
+def test_on_tick_sees_every_filter_result_of_a_given_filter():
+    safety = make_filter("go1")
+    seen = []
+    result = run_scenario(
+        "crossing",
+        robot="go1",
+        duration=2.0,
+        safety_filter=safety,
+        on_tick=lambda record, res: seen.append((record["t"], res.status, safety.last_problem)),
+    )
+    assert len(seen) == len(result.log.ticks) == 41
+    assert [t for t, _, _ in seen] == [tick["t"] for tick in result.log.ticks]
+
+
+def test_default_perception_latency_is_t1_minus_dt():
+    header = run_scenario("passing", robot="scout_mini", duration=0.5).log.header
+    assert header["perception"]["latency"] == pytest.approx(0.15 - 0.05)
 
 
 def test_planner_must_return_a_command():

@@ -44,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--dropout", type=float, default=0.0, help="per-tick detection dropout [0, 1)"
     )
     parser.add_argument(
-        "--latency", type=float, help="perception latency [s] (default: profile t1)"
+        "--latency", type=float, help="perception latency [s] (default: profile t1 - dt)"
     )
     parser.add_argument("--out", type=Path, help="folder for the log (.jsonl), metrics and figure")
     parser.add_argument(
@@ -113,9 +113,13 @@ def run(args: argparse.Namespace) -> int:
     perception = None
     if args.latency is not None or args.noise or args.velocity_noise or args.dropout:
         from ..config import FilterConfig
+        from ..sim.perception import default_latency
 
+        config = FilterConfig(robot=args.robot)
         latency = (
-            args.latency if args.latency is not None else FilterConfig(robot=args.robot).profile.t1
+            args.latency
+            if args.latency is not None
+            else default_latency(config.profile.t1, config.dt)
         )
         perception = PerceptionSettings(latency, args.noise, args.velocity_noise, args.dropout)
     out = args.out

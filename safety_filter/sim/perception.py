@@ -1,7 +1,8 @@
 """Simulated people perception: latency, position/velocity noise and dropout.
 
 Each tick the true people are recorded; the filter sees the snapshot taken ``latency`` [s] ago
-(the paper's system reaction time t1 = 0.15 s by default), with independent Gaussian noise on
+(by default t1 - dt: the paper's reaction time t1 = 0.15 s less the control period, see
+:func:`default_latency`), with independent Gaussian noise on
 each position and velocity component, and each person missing from that tick's list with
 probability ``dropout`` (a tracker that lost them). Until a snapshot that old exists (the
 first ``latency`` seconds of a run) the robot sees the oldest one, the start of the run: a
@@ -49,6 +50,15 @@ class PerceptionSettings:
             )
 
 
+def default_latency(t1: float, dt: float) -> float:
+    """The tracker's age [s] that matches a reaction time ``t1`` [s] at control period ``dt``.
+
+    The filter's t1 is the time from a measurement to the robot reacting; one control period of
+    it passes while the computed command is executed, so what it sees is ``t1 - dt`` old.
+    """
+    return max(float(t1) - float(dt), 0.0)
+
+
 class Perception:
     """The robot's view of the people (see the module docstring).
 
@@ -93,4 +103,4 @@ class Perception:
         )
 
 
-__all__ = ["Perception", "PerceptionSettings"]
+__all__ = ["Perception", "PerceptionSettings", "default_latency"]

@@ -36,7 +36,7 @@ from ..exceptions import ConfigError
 from ..types import RobotState
 from .metrics import STOP_SPEED
 from .people import ConstantVelocity, PeopleModel, Replay, Standing, WaypointWalker
-from .perception import Perception, PerceptionSettings
+from .perception import Perception, PerceptionSettings, default_latency
 from .planners import ENGAGED, GoToGoal, Planner, WaypointFollower
 from .simulation import SimResult, SimState, Simulation
 from .social_force import SocialForceAgent, SocialForceCrowd
@@ -274,6 +274,8 @@ def run_scenario(
     log_path: str | Path | None = None,
     settle: bool = True,
     progress: Callable[[float, float], None] | None = None,
+    safety_filter: Any = None,
+    on_tick: Callable[[dict[str, Any], Any], None] | None = None,
 ) -> SimResult:
     """Run scenario ``name`` (a key of :data:`SCENARIOS`) and return its log and metrics.
 
@@ -283,16 +285,20 @@ def run_scenario(
         seed: seed of the perception noise and dropout.
         duration: simulated time [s] (default: the scenario's).
         people_file: trajectory file for crowd-replay (ETH/UCY ``.txt`` or CSV ``.csv``).
-        perception: latency/noise/dropout (default: latency = the profile's t1, no noise).
+        perception: latency/noise/dropout (default: latency t1 - dt, no noise).
         log_path: JSON Lines log written tick by tick (None: memory only).
         settle: end early once the run has settled (see the module docstring).
         progress: ``progress(t, duration)`` callback, about once per simulated second.
+        safety_filter: run this SafetyFilter instance (``robot`` and ``config`` then only label
+            the run); default a new one from ``config`` or the robot's paper settings.
+        on_tick: ``on_tick(record, result)`` after every filter step (see :class:`Simulation`).
     Raises:
         ConfigError: unknown scenario or robot. TrajectoryFormatError: bad people file.
     """
     if name not in SCENARIOS:
         raise ConfigError(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    safety_filter = make_filter(robot, config)
+    if safety_filter is None:
+        safety_filter = make_filter(robot, config)
     profile = safety_filter.profile
     run_time = float(duration) if duration is not None else SCENARIOS[name].duration
     ctx = ScenarioContext(
@@ -304,7 +310,9 @@ def run_scenario(
         people_file=None if people_file is None else Path(people_file),
     )
     setup = SCENARIOS[name].build(ctx)
-    settings = perception or PerceptionSettings(latency=float(profile.t1))
+    settings = perception or PerceptionSettings(
+        default_latency(profile.t1, safety_filter.config.dt)
+    )
     tolerance = 0.3
     until = (
         Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
@@ -323,6 +331,7 @@ def run_scenario(
         metadata={"scenario": name, "robot": robot, "seed": seed, **setup.extras},
         goal=setup.goal,
         goal_tolerance=tolerance,
+        on_tick=on_tick,
     )
     return simulation.run(progress)
 

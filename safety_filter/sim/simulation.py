@@ -31,7 +31,7 @@ from .kinematics import BaseLimits, SimulatedBase
 from .log import LogWriter, RunLog, jsonable
 from .metrics import Metrics, compute_metrics
 from .people import PeopleModel
-from .perception import Perception
+from .perception import Perception, PerceptionSettings, default_latency
 from .planners import Observation, Planner
 
 
@@ -92,7 +92,8 @@ class Simulation:
         people: the people models.
         planner: nominal planner, any ``Observation -> Command`` callable.
         duration: longest simulated time [s].
-        perception: the robot's perception (default: latency = the profile's t1, no noise).
+        perception: the robot's perception (default: latency t1 - dt, no noise; see
+            :func:`~.perception.default_latency`).
         until: optional early-stop test on the true state after each tick.
         log_path: JSON Lines file written tick by tick; None keeps the log in memory only.
         metadata: extra header fields (scenario name, robot, seed, goal, ...).
@@ -100,6 +101,8 @@ class Simulation:
         base: what executes the commands: any object with a ``state`` (RobotState) property
             and ``step(command, dt)``; default a :class:`~.kinematics.SimulatedBase` with the
             profile's limits starting at ``robot`` (a platform client can stand in for it).
+        on_tick: called after every filter step with the tick's log record and the
+            FilterResult (e.g. to record ``safety_filter.last_problem`` for a benchmark).
     """
 
     def __init__(
@@ -117,6 +120,7 @@ class Simulation:
         goal: tuple[float, float] | None = None,
         goal_tolerance: float = 0.3,
         base: Any = None,
+        on_tick: Callable[[dict[str, Any], Any], None] | None = None,
     ) -> None:
         if not (math.isfinite(duration) and duration > 0):
             raise InvalidInputError("Simulation.duration", f"must be > 0 [s], got {duration}")
@@ -127,11 +131,14 @@ class Simulation:
         self.people_models = tuple(people)
         self.planner = planner
         self.duration = float(duration)
-        self.perception = perception or Perception()
+        self.perception = perception or Perception(
+            PerceptionSettings(default_latency(self.profile.t1, self.dt))
+        )
         self.until = until
         self.log_path = None if log_path is None else Path(log_path)
         self.goal = goal
         self.goal_tolerance = goal_tolerance
+        self.on_tick = on_tick
         params = proxemic_params(safety_filter)
         self.header: dict[str, Any] = {
             "type": "header",
@@ -197,6 +204,8 @@ class Simulation:
                 log.ticks.append(record)
                 if writer:
                     writer.write(record)
+                if self.on_tick:
+                    self.on_tick(record, result)
                 if progress and k % report_every == 0:
                     progress(t, self.duration)
                 self.base.step(result.command, self.dt)
