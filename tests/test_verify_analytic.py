@@ -14,11 +14,16 @@ from safety_filter.config import FilterConfig, RobotProfile
 from safety_filter.exceptions import ConfigError
 from safety_filter.iso import iso13855_distance
 from safety_filter.verify import IsoSettings, Plant, SweepSettings, analytic_cases, default_plant
-from safety_filter.verify.analytic import evaluate_analytic, filter_budget
+from safety_filter.verify.analytic import evaluate_analytic, filter_budget, required_distance
 from safety_filter.verify.cases import Case
 from safety_filter.verify.requirement import iso13855_requirement, requirement
 
 SCOUT = Plant(reaction_time=0.15, decel=2.5, jerk=15.0, robot_size=0.2)
+
+
+def _footprint(config: FilterConfig) -> float:
+    """The filter's allowance for its footprint beyond robot_size (standing person, head-on)."""
+    return required_distance(config, 0.0, 0.0) - config.proxemics.r_p - config.proxemics.robot_size
 
 
 def test_iso15066_hand_worked_scout_mini():
@@ -96,11 +101,16 @@ def test_filter_budget_hand_worked_scout_mini():
     # Scout Mini defaults: t1 0.15, t2 1.0, r_p 0.45, robot_size 0.2, a_b 2.5, j_b 15.
     # Person 1.6 m/s head-on: d_safety = 1.6 * 1.15 + 0.45 + 0.2 = 2.49 m.
     # Robot 1.5 m/s: braking bound = 1.5 (0.15 + 2.5/30) + 1.5^2 / 5 = 0.35 + 0.45 = 0.8 m.
+    # The footprint allowance (the box's corners beyond robot_size) does not depend on speeds.
     config = FilterConfig(robot="scout_mini")
     budget = filter_budget(config, 1.5, 1.6, 0.0)
-    assert budget["d_safety"] == pytest.approx(2.49)
+    footprint = _footprint(config)
+    assert 0.0 <= footprint < 0.3
+    assert budget["required"] == pytest.approx(2.49 + footprint)
     assert budget["braking"] == pytest.approx(0.8)
-    assert budget["total"] == pytest.approx(2.49 + budget["footprint"] + 0.8)
+    assert budget["total"] == pytest.approx(2.49 + footprint + 0.8)
+    # Abeam (90 deg) the direction factor is f_lateral = 0.2: 1.6 * 0.2 * 1.15 + 0.65 = 1.018.
+    assert required_distance(config, 1.6, 90.0) == pytest.approx(1.018 + footprint)
 
 
 def test_margin_hand_worked_scout_mini():
@@ -112,8 +122,7 @@ def test_margin_hand_worked_scout_mini():
         {"robot_speed": 1.5, "human_speed": 1.6, "approach_angle_deg": 0.0},
     )
     row = evaluate_analytic(case, config, default_plant(config.profile), IsoSettings())
-    footprint = row["terms"]["budget.footprint"]
-    assert row["margin"] == pytest.approx(3.29 + footprint - 3.316667, abs=1e-5)
+    assert row["margin"] == pytest.approx(3.29 + _footprint(config) - 3.316667, abs=1e-5)
 
 
 def test_oblique_person_uses_closing_speed():
@@ -132,8 +141,6 @@ def test_default_filter_margin_is_body_radius_minus_intrusion(robot):
     """The filter's budget exceeds ISO/TS 15066's S_p by at least r_p + footprint allowance - C
     at every grid point (braking bound >= ruckig's stop, t2 >= the real stopping time), with
     equality for a standing person and a robot fast enough for the trapezoidal stop to be exact."""
-    from safety_filter.verify.analytic import footprint_allowance
-
     config = FilterConfig(robot=robot)
     plant = default_plant(config.profile)
     for intrusion in (0.0, 0.3):
@@ -143,7 +150,7 @@ def test_default_filter_margin_is_body_radius_minus_intrusion(robot):
             for c in analytic_cases(robot, config.profile.max_speed, iso, SweepSettings.quick())
         ]
         applicable = [r for r in rows if r["applicable"]]
-        slack = config.proxemics.r_p + footprint_allowance(config) - intrusion
+        slack = config.proxemics.r_p + _footprint(config) - intrusion
         assert min(r["margin"] for r in applicable) >= slack - 1e-6
         assert min(r["margin"] for r in applicable) == pytest.approx(slack, abs=1e-5)
 
@@ -159,7 +166,7 @@ def test_default_intrusion_fails_paper_body_radius():
     )
     row = evaluate_analytic(case, config, default_plant(config.profile), IsoSettings())
     assert IsoSettings().intrusion_distance() == pytest.approx(0.85)
-    assert row["margin"] == pytest.approx(0.45 + row["terms"]["budget.footprint"] - 0.85, abs=1e-6)
+    assert row["margin"] == pytest.approx(0.45 + _footprint(config) - 0.85, abs=1e-6)
     assert not row["passed"]
 
 

@@ -4,13 +4,14 @@ For a robot closing head-on at speed c [m/s] on a person walking at v [m/s] whos
 the angle ``approach_angle_deg`` with the line to the robot (0: straight at it), the filter keeps
 the robot, at every tick, at least
 
-    budget = d_safety(v, alpha) + footprint allowance + braking bound(c)
+    budget = required(v, alpha) + braking bound(c)
 
 from the person (sensor origin to centroid): the braking row (FILTER.md) lets the robot close at
 c only while its reaction travel and jerk-limited stop, bounded by
-``stopping_distance_bound(c, t1, a_b, j_b)``, fit in the margin beyond the required distance
-(d_safety of Eq. 1 with the direction factor, plus the footprint beyond ``robot_size``). All of
-these are the filter's own numbers, from its configuration. The requirement is the standard's
+``stopping_distance_bound(c, t1, a_b, j_b)``, fit in the margin beyond the filter's required
+distance (d_safety of Eq. 1 with the direction factor, plus the footprint beyond
+``robot_size``), which is read from the real filter's diagnostics. All of these are the filter's
+own numbers, from its configuration. The requirement is the standard's
 (:mod:`.requirement`) for the real robot (:class:`~.settings.Plant`) with the person's closing
 speed ``v cos(alpha)``, plus the real ``robot_size``. Margin = budget - requirement; negative is
 a violation.
@@ -19,47 +20,57 @@ a violation.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
-import numpy as np
-
 from ..config import FilterConfig
-from ..proxemics import directional_safety_distance
-from ..qp import MAX_BRAKING_ROTATION, footprint_extent
-from ..stopping import rotation_during_stop, stopping_distance_bound
+from ..exceptions import SolverError
+from ..stopping import stopping_distance_bound
+from ..types import Command, Person, RobotState
 from .cases import Case, human_closing_speed
 from .requirement import requirement
 from .settings import IsoSettings, Plant
 
+#: Where the probe person stands [m]: inside every public zone, so the filter considers them.
+_PROBE_DISTANCE = 2.0
 
-def footprint_allowance(config: FilterConfig) -> float:
-    """How far the footprint reaches beyond ``robot_size`` towards a person straight ahead [m].
 
-    The filter adds this to every person's required distance (``qp.prepare_tick``), with the
-    heading change its braking rows allow for while stopping (the robot driving straight, so its
-    yaw-rate bound is the profile's ``near_yaw_rate``).
-    """
-    profile = config.profile
-    yaw = profile.nu - 1
-    rotation = rotation_during_stop(
-        profile.near_yaw_rate,
-        decel=profile.emergency_deceleration[yaw],
-        jerk=profile.emergency_jerk[yaw],
-        reaction_time=profile.t1,
+@lru_cache(maxsize=8)
+def _probe_filter(config: FilterConfig):
+    from ..filter import SafetyFilter
+
+    return SafetyFilter(config)
+
+
+@lru_cache(maxsize=4096)
+def required_distance(config: FilterConfig, human_speed: float, approach_angle_deg: float) -> float:
+    """The distance [m] the filter itself requires from a person (its d_safety with the
+    direction factor plus the footprint beyond ``robot_size``), read from one real
+    ``SafetyFilter.step``: the person stands straight ahead of the robot, walking at
+    ``human_speed`` [m/s] with the robot at ``approach_angle_deg`` in their motion frame."""
+    psi = math.pi - math.radians(approach_angle_deg)
+    person = Person(
+        "probe", (_PROBE_DISTANCE, 0.0), (human_speed * math.cos(psi), human_speed * math.sin(psi))
     )
-    rotation = min(rotation, MAX_BRAKING_ROTATION)
-    extent = float(footprint_extent(profile, np.zeros(1), rotation)[0])
-    return max(extent - config.proxemics.robot_size, 0.0)
+    safety_filter = _probe_filter(config)
+    safety_filter.reset()
+    result = safety_filter.step(nominal=Command(0.0), robot=RobotState(), people=[person], t=0.0)
+    entries = result.diagnostics.get("people") or []
+    if not entries:
+        raise SolverError(
+            f"the filter did not consider the probe person: {result.reason or result.status}"
+        )
+    return float(entries[0]["required"])
 
 
 def filter_budget(
     config: FilterConfig, robot_speed: float, human_speed: float, approach_angle_deg: float
 ) -> dict[str, float]:
-    """The filter's budgeted distance [m] (sensor origin to centroid) and its parts."""
+    """The filter's budgeted distance [m] (sensor origin to centroid) and its parts: the
+    filter's own required distance (:func:`required_distance`) plus the head-on braking bound
+    its braking row enforces (``stopping_distance_bound`` with t1 and the emergency limits)."""
     profile = config.profile
-    alpha = math.radians(approach_angle_deg)
-    d_safety = float(directional_safety_distance(human_speed, alpha, config.proxemics))
-    footprint = footprint_allowance(config)
+    required = required_distance(config, float(human_speed), float(approach_angle_deg))
     braking = float(
         stopping_distance_bound(
             max(robot_speed, 0.0),
@@ -68,12 +79,7 @@ def filter_budget(
             reaction_time=profile.t1,
         )
     )
-    return {
-        "d_safety": d_safety,
-        "footprint": footprint,
-        "braking": braking,
-        "total": d_safety + footprint + braking,
-    }
+    return {"required": required, "braking": braking, "total": required + braking}
 
 
 def evaluate_analytic(
@@ -102,4 +108,4 @@ def evaluate_analytic(
     }
 
 
-__all__ = ["evaluate_analytic", "filter_budget", "footprint_allowance"]
+__all__ = ["evaluate_analytic", "filter_budget", "required_distance"]
