@@ -499,8 +499,8 @@ def plot_speed_field(
     value = speed_limit(grid, [person], params)
     fig, (ax,) = _new_figure((7.0, 6.0))
     levels = np.linspace(0.0, params.amplitude, 11)
-    filled = ax.contourf(xs, ys, value, levels=levels, cmap="viridis")
-    ax.contour(xs, ys, value, levels=levels, colors="white", linewidths=0.4, alpha=0.6)
+    filled = ax.contourf(xs, ys, value, levels=levels, cmap="Greys_r", vmin=-0.15)
+    ax.contour(xs, ys, value, levels=levels, colors="white", linewidths=0.4, alpha=0.5)
     fig.colorbar(filled, ax=ax, label="speed limit [m/s]")
     outlines = zone_outlines(person, params)
     for i in range(5):
