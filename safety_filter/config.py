@@ -208,6 +208,11 @@ class RobotProfile:
         return tuple((back + sx * half_l, sy * half_w) for sx in (1, -1) for sy in (1, -1))
 
     @cached_property
+    def footprint_radius(self) -> float:
+        """Farthest footprint corner from the reference point [m]."""
+        return max(math.hypot(x, y) for x, y in self.footprint_corners)
+
+    @cached_property
     def near_yaw_rate(self) -> float:
         """Largest yaw rate near people [rad/s]: its emergency stop turns at most
         ``turn_rotation_limit`` (reaction time included)."""

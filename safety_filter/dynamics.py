@@ -41,7 +41,9 @@ class Rollout:
     jacobian: NDArray[np.float64]
 
 
-def _step(kinematics: Kinematics, state: ca.MX, u: ca.MX, dt: float) -> ca.MX:
+def discrete_step(kinematics: Kinematics, state, u, dt: float):
+    """One control period of the model (casadi symbols in, symbols out): state (x, y, yaw),
+    command u (nu,), period dt [s]."""
     yaw = state[2]
     if kinematics == "unicycle":
         vx, vy, w = u[0], 0.0, u[1]
@@ -69,7 +71,7 @@ def rollout_function(kinematics: Kinematics, blocks: tuple[int, ...], dt: float)
     positions, yaws = [], []
     for b, length in enumerate(blocks):
         for _ in range(length):
-            state = _step(kinematics, state, stacked[b * nu : (b + 1) * nu], dt)
+            state = discrete_step(kinematics, state, stacked[b * nu : (b + 1) * nu], dt)
             positions.append(state[:2])
             yaws.append(state[2])
     flat = ca.vertcat(*positions)
@@ -125,4 +127,4 @@ class KinematicModel:
         return Rollout(self._positions.copy(), self._yaws.copy(), jacobian)
 
 
-__all__ = ["KinematicModel", "Rollout", "rollout_function"]
+__all__ = ["KinematicModel", "Rollout", "discrete_step", "rollout_function"]

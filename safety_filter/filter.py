@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 from .config import FilterConfig, RobotProfile
 from .constraints import TickData
 from .constraints.braking import braking_excess
-from .dynamics import KinematicModel
 from .exceptions import SafetyFilterError
+from .prediction import Prediction
 from .proxemics.zones import ZONE_NAMES, zone_index
 from .qp import QPBuilder, prepare_tick
 from .qp_problem import QPProblem
@@ -96,7 +96,7 @@ class SafetyFilter:
         self.profile: RobotProfile = cfg.profile
         self.params = cfg.proxemics
         self.blocks = cfg.blocks
-        self.model = KinematicModel(self.profile.kinematics, self.blocks, cfg.dt)
+        self.prediction = Prediction(self.profile, self.params, self.blocks, cfg.dt, cfg.max_people)
         self.builder = QPBuilder(self.profile, cfg.weights, self.blocks, cfg.max_people)
         self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
         self.smoother = CommandSmoother(self.profile, cfg.dt)
@@ -157,8 +157,10 @@ class SafetyFilter:
         target = np.clip(u_nom, self._lower, self._upper)
 
         data, chosen = prepare_tick(
-            model=self.model,
+            prediction=self.prediction,
             profile=profile,
+            blocks=self.blocks,
+            dt=self.config.dt,
             params=self.params,
             people_slots=self.config.max_people,
             state=state,
@@ -387,9 +389,11 @@ def _diagnostics(record: dict) -> dict:
         out["max_slack"] = float(np.max(x[record["n_commands"] :], initial=0.0))
     people = record.get("people_in", ())
     chosen = record.get("chosen", [])
-    chosen_set = set(chosen)
-    out["ignored_people"] = [p.id for i, p in enumerate(people) if i not in chosen_set]
     data: TickData | None = record.get("data")
+    considered = {
+        index for slot, index in enumerate(chosen) if data is not None and data.active[slot]
+    }
+    out["ignored_people"] = [p.id for i, p in enumerate(people) if i not in considered]
     if data is None:
         return out
     if chosen:
@@ -399,6 +403,8 @@ def _diagnostics(record: dict) -> dict:
         bound = braking_bound(data)
         zones = zone_index(data.distance, data.d_safety, phi=data.params.phi)
     for slot, index in enumerate(chosen):
+        if not data.active[slot]:
+            continue
         out["people"].append(
             {
                 "id": people[index].id,

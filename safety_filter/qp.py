@@ -34,11 +34,10 @@ from .constraints import (
     fill_bounds,
 )
 from .constraints.base import speeding_up, translational_speed
-from .dynamics import KinematicModel
+from .prediction import Prediction
 from .proxemics.params import ProxemicParams
 from .proxemics.personalization import RubberSheet, comfortable_stop_distance
-from .proxemics.speed_field import PeopleArrays, person_fields
-from .proxemics.zones import directional_safety_distance
+from .proxemics.speed_field import motion_heading
 from .qp_problem import QPProblem
 from .stopping import rotation_during_stop
 from .types import Person
@@ -47,22 +46,6 @@ from .types import Person
 MAX_BRAKING_ROTATION = 1.4
 #: Far-away placeholder for empty person slots [m].
 _FAR = 1e3
-
-
-def _wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-def footprint_extent(
-    profile: RobotProfile, bearing: NDArray[np.float64], rotation: float
-) -> NDArray[np.float64]:
-    """How far the footprint reaches towards bearing ``bearing`` (body frame) [m], for any
-    heading change up to ``rotation`` [rad]: max over corners of |c| cos(angle to the arc)."""
-    corners = np.asarray(profile.footprint_corners)
-    radius = np.hypot(corners[:, 0], corners[:, 1])
-    angle = np.arctan2(corners[:, 1], corners[:, 0])
-    gap = np.abs(_wrap(bearing[..., None] - angle))
-    return np.max(radius * np.cos(np.clip(gap - rotation, 0.0, math.pi)), axis=-1)
 
 
 def engaged_stop_distance(
@@ -88,18 +71,13 @@ def engaged_stop_distance(
     return comfortable_stop_distance(person, bearing, d_safety, model=model, phi=params.phi)
 
 
-def _motion_alpha(away: NDArray[np.float64], heading: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Bearing of the offsets ``away`` (K, ..., 2) in each person's motion frame [rad]."""
-    psi = np.where(np.isfinite(heading), heading, 0.0).reshape((-1,) + (1,) * (away.ndim - 2))
-    alpha = np.arctan2(away[..., 1], away[..., 0]) - psi
-    return np.where(np.isfinite(heading).reshape(psi.shape), _wrap(alpha), 0.0)
-
-
 def prepare_tick(
     *,
-    model: KinematicModel,
+    prediction: Prediction,
     profile: RobotProfile,
     params: ProxemicParams,
+    blocks: tuple[int, ...],
+    dt: float,
     people_slots: int,
     state: NDArray[np.float64],
     command: NDArray[np.float64],
@@ -113,22 +91,24 @@ def prepare_tick(
     """The tick's data for the constraint parts, and the indices into ``people`` of the slots.
 
     ``command``/``accel`` are the executed (smoothed) command and its rate of change,
-    ``measured`` the robot's measured body-frame velocity in the same axes (nu,); ``stop_model``
-    a rubber-sheet row for the engaged person's stop distance (None: chosen per person).
+    ``measured`` the robot's measured body-frame velocity in the same axes (nu,);
+    ``linearization`` (B, nu) the block commands to linearise around; ``stop_model`` a
+    rubber-sheet row for the engaged person's stop distance (None: chosen per person).
 
-    People beyond their public zone are left out; the nearest ``people_slots`` of the rest fill
-    the slots in order of distance. With nobody left, returns ``(None, [])`` (no QP needed).
+    The nearest ``people_slots`` people that may lie inside their public zone fill the slots in
+    order of distance (slot i holds ``people[chosen[i]]``); a slot whose person turns out to be
+    beyond the public zone is inactive (costs nothing). With nobody inside a public zone,
+    returns ``(None, [])`` (no QP needed).
     """
-    dt, K = model.dt, people_slots
-    blocks = model.blocks
-    n_blocks = len(blocks)
-    p0, yaw0 = state[:2], state[2]
+    K = people_slots
+    p0 = state[:2]
 
     speed_now = max(translational_speed(command, profile), translational_speed(measured, profile))
     nominal_speed = translational_speed(nominal, profile)
     yaw_axis = profile.nu - 1
-    near_yaw = profile.near_yaw_rate
-    yaw_bound = max(near_yaw, abs(float(command[yaw_axis])), abs(float(measured[yaw_axis])))
+    yaw_bound = max(
+        profile.near_yaw_rate, abs(float(command[yaw_axis])), abs(float(measured[yaw_axis]))
+    )
     rotation = rotation_during_stop(
         yaw_bound,
         decel=profile.emergency_deceleration[yaw_axis],
@@ -137,75 +117,61 @@ def prepare_tick(
     )
     rotation = min(rotation, MAX_BRAKING_ROTATION)
 
-    # --- people: distances, direction-dependent safety distances, selection ---------------
-    arrays = PeopleArrays.from_people(people, params)
-    count = len(arrays)
-    rel = arrays.position - p0
-    distance_all = np.hypot(rel[:, 0], rel[:, 1])
-    speed_all = arrays.speed
-    alpha_now = _motion_alpha(-rel[:, None, :], arrays.heading)[:, 0]
-    d_safety_all = np.asarray(
-        directional_safety_distance(speed_all, alpha_now, params, arrays.r_bbox), dtype=float
-    ).reshape(count)
-    bearing_all = _wrap(np.arctan2(rel[:, 1], rel[:, 0]) - yaw0)
-    extra_all = np.maximum(
-        footprint_extent(profile, bearing_all, rotation) - params.robot_size, 0.0
-    )
-    public = d_safety_all * params.phi**4 + extra_all
-    candidates = np.flatnonzero(distance_all <= public)
+    # --- people: pack, pre-select the nearest K that may be inside their public zone --------
+    count = len(people)
+    table = np.array(
+        [
+            (
+                p.position[0],
+                p.position[1],
+                p.velocity[0],
+                p.velocity[1],
+                np.nan if p.heading is None else p.heading,
+                np.nan if p.radius is None else p.radius,
+                p.engaged,
+            )
+            for p in people
+        ],
+        dtype=float,
+    ).reshape(count, 7)
+    distance_all = np.hypot(table[:, 0] - p0[0], table[:, 1] - p0[1])
+    r_min = np.fmax(table[:, 5], params.r_p)
+    # upper bound of the public-zone boundary (direction factor <= 1, widest footprint reach)
+    reach = max(profile.footprint_radius - params.robot_size, 0.0)
+    human = np.hypot(table[:, 2], table[:, 3]) * (params.f_v * (params.t1 + params.t2))
+    bound = (human + r_min + params.robot_size) * params.phi**4 + reach
+    candidates = np.flatnonzero(distance_all <= bound)
     chosen = candidates[np.argsort(distance_all[candidates], kind="stable")][:K]
     used = len(chosen)
     if used == 0:
         return None, []
 
-    roll = model.rollout(state, linearization)
-    ends = np.cumsum(blocks)
-    checks = ends - 1  # indices into the step arrays (steps 1..N)
-    positions, yaws, jacobian = roll.positions[checks], roll.yaws[checks], roll.jacobian[checks]
-    offset = positions - jacobian @ linearization.reshape(-1)
-    start_positions = np.empty((n_blocks, 2))
-    start_positions[0] = p0
-    start_positions[1:] = positions[:-1]
-    start_jacobian = np.zeros_like(jacobian)
-    start_jacobian[1:] = jacobian[:-1]
-    check_times = ends * dt
-
-    def slots(values: NDArray, fill: float) -> NDArray:
-        out = np.full((K, *values.shape[1:]), fill, dtype=float)
-        out[:used] = values[chosen]
-        return out
-
-    active = np.zeros(K, dtype=bool)
-    active[:used] = True
+    # --- one casadi call: people now, rollout, half-planes, distances, speed field ----------
+    picked = table[chosen]
+    heading = motion_heading(picked[:, 2:4], picked[:, 4], params)
+    defined = np.isfinite(heading)
+    persons = prediction.persons  # the function's input buffer, rewritten in full
+    persons[:, 0:2] = p0 + _FAR
+    persons[:, 2:] = 0.0
+    persons[:, 6] = params.r_p
+    persons[:used, 0:4] = picked[:, 0:4]
+    persons[:used, 4] = defined
+    persons[:used, 5] = np.where(defined, heading, 0.0)
+    persons[:used, 6] = r_min[chosen]
+    persons[:used, 7] = 1.0
+    prediction.evaluate(state, linearization, None, rotation)
+    active = prediction.considered > 0.5
+    if not active.any():
+        return None, []
     engaged = np.zeros(K, dtype=bool)
-    engaged[:used] = [people[i].engaged for i in chosen]
-    position = slots(arrays.position, 0.0)
-    position[used:] = p0 + _FAR
-    velocity = slots(arrays.velocity, 0.0)
-    heading = slots(arrays.heading, np.nan)
-    r_bbox = slots(arrays.r_bbox, np.nan)
-    distance = slots(distance_all, _FAR)
-    bearing = slots(bearing_all, 0.0)
-    d_safety = slots(d_safety_all, params.r_p + params.robot_size)
-    extra = slots(extra_all, 0.0)
-
-    # --- at the check steps along the horizon ----------------------------------------------
-    predicted = (
-        position[:, None, :] + velocity[:, None, :] * check_times[None, :, None]
-    )  # (K, B, 2)
-    away = positions[None] - predicted
-    alpha_pred = _motion_alpha(away, heading)
-    speed = np.hypot(velocity[:, 0], velocity[:, 1])
-    d_safety_pred = np.asarray(
-        directional_safety_distance(speed[:, None], alpha_pred, params, r_bbox[:, None]),
-        dtype=float,
-    )
-    bearing_pred = _wrap(np.arctan2(-away[..., 1], -away[..., 0]) - yaws[None])
-    extra_pred = np.maximum(
-        footprint_extent(profile, bearing_pred, rotation) - params.robot_size, 0
-    )
-    required = d_safety + extra
-    required_pred = d_safety_pred + extra_pred
+    engaged[:used] = picked[:, 6] > 0.5
+    engaged &= active
+    position = persons[:, 0:2].copy()
+    velocity = persons[:, 2:4].copy()
+    distance = prediction.distance_now.copy()
+    d_safety = prediction.d_safety_now.copy()
+    required = prediction.required_now.copy()
+    target = None
     if engaged.any():
         target = required.copy()
         for slot in np.flatnonzero(engaged):
@@ -213,37 +179,14 @@ def prepare_tick(
             stop = engaged_stop_distance(person, p0, float(d_safety[slot]), params, stop_model)
             target[slot] = max(stop, required[slot])
         required = np.where(engaged, target, required)
+    margin = np.where(active, distance - required, _FAR)
+    positions, jacobian = prediction.positions.copy(), prediction.jacobian.copy()
+    required_pred = prediction.required.copy()
+    if target is not None:
         required_pred = np.where(
             engaged[:, None], np.maximum(required_pred, target[:, None]), required_pred
         )
-    margin = np.where(active, distance - required, _FAR)
-
-    # --- speed-limit field where each block starts (current people, paper Eq. 3) -----------
-    starts = start_positions
-    chosen_arrays = PeopleArrays(
-        arrays.position[chosen],
-        arrays.velocity[chosen],
-        arrays.heading[chosen],
-        arrays.r_bbox[chosen],
-    )
-    value, gradient, d_field = person_fields(starts, chosen_arrays, params)
-    to_person = np.hypot(
-        starts[:, None, 0] - chosen_arrays.position[:, 0],
-        starts[:, None, 1] - chosen_arrays.position[:, 1],
-    )
-    inside = to_person <= d_field
-    value = np.where(inside, 0.0, value)
-    gradient = np.where(inside[..., None], 0.0, gradient)
-    # Someone already inside their distance is left to the braking rows (no approach): their
-    # zero cap would otherwise keep the robot from leaving (trapped by a soft constraint).
-    intruder = margin[:used] <= 0.0
-    value = np.where(intruder, params.amplitude, value)
-    gradient = np.where(intruder[:, None], 0.0, gradient)
-    binding = np.argmin(value, axis=1)
-    rows = np.arange(n_blocks)
-    field_value = value[rows, binding]
-    field_gradient = gradient[rows, binding]
-    speed_bound = min(profile.max_speed, max(nominal_speed, speed_now))
+    check_times = prediction.check_times
     data = TickData(
         profile=profile,
         params=params,
@@ -254,27 +197,26 @@ def prepare_tick(
         nominal=nominal,
         linearization=linearization,
         positions=positions,
-        yaws=yaws,
         jacobian=jacobian,
-        offset=offset,
-        start_positions=start_positions,
-        start_jacobian=start_jacobian,
+        offset=positions - jacobian @ linearization.reshape(-1),
+        normal_coeff=prediction.coeff.copy(),
+        normal_offset=prediction.offset.copy(),
         check_times=check_times,
         active=active,
         engaged=engaged,
         person_position=position,
         person_velocity=velocity,
-        predicted=predicted,
+        predicted=position[:, None, :] + velocity[:, None, :] * check_times[None, :, None],
         distance=distance,
-        bearing=bearing,
+        bearing=prediction.bearing_now.copy(),
         d_safety=d_safety,
         required=required,
         margin=margin,
         required_pred=required_pred,
-        d_safety_pred=d_safety_pred,
-        field_value=field_value,
-        field_gradient=field_gradient,
-        speed_bound=speed_bound,
+        d_safety_pred=prediction.d_safety.copy(),
+        field_value=prediction.field.copy(),
+        field_jacobian=prediction.field_jac.copy(),
+        speed_bound=min(profile.max_speed, max(nominal_speed, speed_now)),
         yaw_bound=yaw_bound,
         rotation=rotation,
         brake_accel=speeding_up(command, accel, profile),
@@ -362,6 +304,5 @@ class QPBuilder:
 __all__ = [
     "QPBuilder",
     "engaged_stop_distance",
-    "footprint_extent",
     "prepare_tick",
 ]

@@ -152,7 +152,10 @@ def rotation_during_stop(
     yaw_rate: float, *, decel: float, jerk: float, reaction_time: float
 ) -> float:
     """Largest heading change [rad] while a robot turning at ``yaw_rate`` [rad/s] reacts and stops
-    its rotation at the emergency limits ``decel`` [rad/s^2], ``jerk`` [rad/s^3]."""
-    return float(
-        stopping_distance_bound(abs(yaw_rate), decel=decel, jerk=jerk, reaction_time=reaction_time)
-    )
+    its rotation at the emergency limits ``decel`` [rad/s^2], ``jerk`` [rad/s^3].
+
+    :func:`stopping_distance_bound` of |yaw_rate| from zero angular acceleration, as scalar
+    arithmetic (called every tick; the limits are validated by the robot profile).
+    """
+    rate = abs(float(yaw_rate))
+    return rate * (reaction_time + decel / (2 * jerk)) + rate * rate / (2 * decel)

@@ -11,7 +11,9 @@ from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilte
 from safety_filter.config import RobotProfile
 from safety_filter.constraints import FILLER
 from safety_filter.constraints.braking import braking_bound
-from safety_filter.qp import footprint_extent
+from safety_filter.proxemics import directional_safety_distance, speed_limit
+from safety_filter.proxemics.speed_field import PeopleArrays
+from safety_filter.qp import prepare_tick
 from safety_filter.stopping import (
     max_approach_speed,
     oblique_approach_speed,
@@ -93,24 +95,108 @@ def test_stop_trajectory_stays_within_emergency_limits():
         assert velocity[0] >= -1e-9
 
 
-def test_footprint_extent_is_the_support_function():
-    profile = RobotProfile.preset("scout_mini")
+def tick_data(filt, people, state=(0.0, 0.0, 0.0), nominal=0.8):
+    """prepare_tick for a fresh filter at rest, linearised around the nominal command."""
+    nu = filt.profile.nu
+    u = np.array([nominal] + [0.0] * (nu - 1))
+    data, _ = prepare_tick(
+        prediction=filt.prediction,
+        profile=filt.profile,
+        params=filt.params,
+        blocks=filt.blocks,
+        dt=filt.config.dt,
+        people_slots=filt.config.max_people,
+        state=np.asarray(state, float),
+        command=np.zeros(nu),
+        accel=np.zeros(nu),
+        measured=np.zeros(nu),
+        nominal=u,
+        linearization=np.tile(u, (len(filt.blocks), 1)),
+        people=people,
+    )
+    return data
+
+
+@pytest.mark.parametrize("name", ["scout_mini", "go1"])
+def test_footprint_reach_is_the_support_function_over_the_turn(name):
+    """required - d_safety + robot_size is the footprint's support towards the person over
+    every heading within the allowed rotation (when it exceeds robot_size)."""
+    filt = SafetyFilter(FilterConfig(robot=name))
+    profile = filt.profile
     corners = np.asarray(profile.footprint_corners)
     rng = np.random.default_rng(5)
-    bearings = rng.uniform(-math.pi, math.pi, 200)
-    for rotation in (0.0, 0.3, 0.7):
-        extent = footprint_extent(profile, bearings, rotation)
-        # brute force: support over headings within the rotation
-        deltas = np.linspace(-rotation, rotation, 201)
-        directions = bearings[:, None] + deltas[None, :]
+    people = [Person(i, tuple(rng.uniform(-2.5, 2.5, 2))) for i in range(12)]
+    data = tick_data(filt, people)
+    for slot in np.flatnonzero(data.active):
+        deltas = np.linspace(-data.rotation, data.rotation, 2001)
+        directions = data.bearing[slot] + deltas
         support = np.max(
-            corners[:, 0, None, None] * np.cos(directions)
-            + corners[:, 1, None, None] * np.sin(directions),
-            axis=(0, 2),
+            corners[:, 0, None] * np.cos(directions) + corners[:, 1, None] * np.sin(directions)
         )
-        np.testing.assert_allclose(extent, support, atol=1e-3)
-    # straight ahead, no rotation: the leading edge, robot_size ahead of the reference point
-    assert footprint_extent(profile, np.array([0.0]), 0.0)[0] == pytest.approx(profile.robot_size)
+        reach = data.required[slot] - data.d_safety[slot] + profile.robot_size
+        assert reach == pytest.approx(max(support, profile.robot_size), abs=1e-4)
+
+
+@pytest.mark.parametrize("name", ["scout_mini", "go1"])
+def test_casadi_prediction_matches_the_proxemics_modules(name):
+    """The casadi formulas of the safety distance and the speed field equal the reference
+    implementations (directional_safety_distance, person_fields); the field's derivative
+    matches finite differences through the rollout."""
+    filt = SafetyFilter(FilterConfig(robot=name))
+    params = filt.params
+    rng = np.random.default_rng(9)
+    people = [
+        Person(
+            i,
+            tuple(rng.uniform(-2.0, 2.0, 2)),
+            tuple(rng.uniform(-1.0, 1.0, 2)) if i % 3 else (0.0, 0.0),
+            heading=0.4 if i % 3 == 0 and i % 2 else None,
+            radius=0.6 if i == 4 else None,
+        )
+        for i in range(8)
+    ]
+    state = np.array([0.1, -0.2, 0.3])
+    data = tick_data(filt, people, state=state)
+    arrays = PeopleArrays.from_people(people, params)
+    order = np.argsort(np.hypot(*(arrays.position - state[:2]).T), kind="stable")
+    for slot, index in enumerate(order):
+        if not data.active[slot]:
+            continue
+        rel = state[:2] - arrays.position[index]
+        heading = arrays.heading[index]
+        alpha = math.atan2(rel[1], rel[0]) - heading if np.isfinite(heading) else 0.0
+        expected = directional_safety_distance(
+            arrays.speed[index], alpha, params, arrays.r_bbox[index]
+        )
+        assert data.d_safety[slot] == pytest.approx(expected, abs=1e-12)
+        for c in range(len(filt.blocks)):
+            away = data.positions[c] - data.predicted[slot, c]
+            alpha = math.atan2(away[1], away[0]) - heading if np.isfinite(heading) else 0.0
+            expected = directional_safety_distance(
+                arrays.speed[index], alpha, params, arrays.r_bbox[index]
+            )
+            assert data.d_safety_pred[slot, c] == pytest.approx(expected, abs=1e-9)
+    # the field where each block starts, min over the considered people (0 inside a zone)
+    considered = [order[s] for s in range(len(order)) if data.active[s] and data.margin[s] > 0]
+    chosen = PeopleArrays(
+        *(getattr(arrays, f)[considered] for f in ("position", "velocity", "heading", "r_bbox"))
+    )
+    starts = np.vstack([state[None, :2], data.positions[:-1]])
+    expected = speed_limit(starts, chosen, params)
+    np.testing.assert_allclose(data.field_value, expected, atol=1e-12)
+    # derivative through the rollout, by central differences of the whole casadi function
+    lin = data.linearization.reshape(-1)
+    eps = 1e-6
+    for j in range(lin.size):
+        values = []
+        for sign in (1, -1):
+            moved = lin.copy()
+            moved[j] += sign * eps
+            filt.prediction.evaluate(state, moved, filt.prediction.persons.copy(), data.rotation)
+            values.append(filt.prediction.field.copy())
+        np.testing.assert_allclose(
+            data.field_jacobian[:, j], (values[0] - values[1]) / (2 * eps), atol=1e-6
+        )
 
 
 def _tick_problem(name, people):
@@ -166,22 +252,7 @@ def test_separation_rows_keep_linearised_positions_outside(name):
     assert real.any()
     lay = filt.builder.layout
     rng = np.random.default_rng(7)
-    # rebuild the tick data to read the geometry
-    from safety_filter.qp import prepare_tick
-
-    data, _ = prepare_tick(
-        model=filt.model,
-        profile=filt.profile,
-        params=filt.params,
-        people_slots=lay.people,
-        state=np.zeros(3),
-        command=np.zeros(lay.nu),
-        accel=np.zeros(lay.nu),
-        measured=np.zeros(lay.nu),
-        nominal=np.array([0.8] + [0.0] * (lay.nu - 1)),
-        linearization=np.tile([0.8] + [0.0] * (lay.nu - 1), (lay.n_blocks, 1)),
-        people=people,
-    )
+    data = tick_data(filt, people)
     for _ in range(500):
         x = np.zeros(problem.n)
         x[: lay.n_commands] = rng.uniform(-1, 1.5, lay.n_commands)
@@ -198,23 +269,8 @@ def test_separation_rows_keep_linearised_positions_outside(name):
 
 
 def test_braking_bound_of_tick_matches_stopping_module():
-    filt, _ = _tick_problem("scout_mini", [Person(1, (1.5, 0.0))])
-    lay = filt.builder.layout
-    from safety_filter.qp import prepare_tick
-
-    data, _ = prepare_tick(
-        model=filt.model,
-        profile=filt.profile,
-        params=filt.params,
-        people_slots=lay.people,
-        state=np.zeros(3),
-        command=np.zeros(2),
-        accel=np.zeros(2),
-        measured=np.zeros(2),
-        nominal=np.array([0.8, 0.0]),
-        linearization=np.tile([0.8, 0.0], (lay.n_blocks, 1)),
-        people=[Person(1, (1.5, 0.0))],
-    )
+    filt = SafetyFilter(FilterConfig(robot="scout_mini"))
+    data = tick_data(filt, [Person(1, (1.5, 0.0))])
     profile = filt.profile
     expected = oblique_approach_speed(
         data.margin[0],

@@ -111,11 +111,11 @@ class TickData:
         nominal: (nu,) the nominal command, body frame.
         linearization: (B, nu) the block commands the model is linearised around.
         positions: (B, 2) predicted positions at the check steps (block ends) [m].
-        yaws: (B,) predicted headings there [rad].
         jacobian: (B, 2, B*nu) d positions / d U there [s].
         offset: (B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m].
-        start_positions: (B, 2) predicted positions where each block starts (row 0: now) [m].
-        start_jacobian: (B, 2, B*nu) their Jacobian (row 0: zero) [s].
+        normal_coeff: (K, B, B*nu) n_ik^T J_k, n_ik the unit vector from person i's predicted
+            position to the robot's predicted position at check k [s].
+        normal_offset: (K, B) n_ik . (offset_k - q_ik) [m].
         check_times: (B,) time of each check step from now [s].
         active: (K,) slot holds a considered person. engaged: (K,) the interaction target.
         person_position: (K, 2) [m]. person_velocity: (K, 2) [m/s].
@@ -129,7 +129,7 @@ class TickData:
         required_pred: (K, B) required distance at the check steps [m].
         d_safety_pred: (K, B) safety distance at the check steps [m].
         field_value: (B,) speed-limit field where each block starts [m/s].
-        field_gradient: (B, 2) its gradient [1/s].
+        field_jacobian: (B, B*nu) its derivative with respect to U (grad f . J) [1].
         speed_bound: V, the largest translational speed u_0 may have [m/s].
         yaw_bound: the largest |yaw rate| u_0 may have [rad/s].
         rotation: heading change the braking rows allow for while stopping [rad].
@@ -145,11 +145,10 @@ class TickData:
     nominal: NDArray[np.float64]
     linearization: NDArray[np.float64]
     positions: NDArray[np.float64]
-    yaws: NDArray[np.float64]
     jacobian: NDArray[np.float64]
     offset: NDArray[np.float64]
-    start_positions: NDArray[np.float64]
-    start_jacobian: NDArray[np.float64]
+    normal_coeff: NDArray[np.float64]
+    normal_offset: NDArray[np.float64]
     check_times: NDArray[np.float64]
     active: NDArray[np.bool_]
     engaged: NDArray[np.bool_]
@@ -164,7 +163,7 @@ class TickData:
     required_pred: NDArray[np.float64]
     d_safety_pred: NDArray[np.float64]
     field_value: NDArray[np.float64]
-    field_gradient: NDArray[np.float64]
+    field_jacobian: NDArray[np.float64]
     speed_bound: float
     yaw_bound: float
     rotation: float

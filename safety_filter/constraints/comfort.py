@@ -43,15 +43,12 @@ class Comfort(ConstraintPart):
         lay = self.layout
         n_cmd = lay.n_commands
         block = G.reshape(lay.people, lay.n_blocks, lay.n)
-        away = data.positions[None, :, :] - data.predicted
-        normal = away / np.maximum(np.hypot(away[..., 0], away[..., 1]), 1e-9)[..., None]
         footprint = data.required_pred - data.d_safety_pred
         radius = data.d_safety_pred * data.params.phi**2 + footprint
         radius = np.minimum(radius, data.distance[:, None])
-        rhs = np.einsum("knd,knd->kn", normal, data.offset[None] - data.predicted) - radius
+        rhs = data.normal_offset - radius
         keep = (data.active & ~data.engaged)[:, None]
         block[:] = 0.0
-        coeff = np.einsum("knd,ndj->knj", normal, data.jacobian)
-        block[:, :, :n_cmd] = np.where(keep[..., None], -coeff, 0.0)
+        block[:, :, :n_cmd] = np.where(keep[..., None], -data.normal_coeff, 0.0)
         block[:, :, lay.comfort_slack.start] = np.where(keep, -1.0, 0.0)
         h[:] = np.where(keep, rhs, FILLER).reshape(-1)

@@ -38,12 +38,8 @@ class Separation(ConstraintPart):
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         lay = self.layout
         n_cmd = lay.n_commands
-        away = data.positions[None, :, :] - data.predicted  # (K, N, 2)
-        norm = np.hypot(away[..., 0], away[..., 1])
-        normal = away / np.maximum(norm, 1e-9)[..., None]
-        coeff = np.einsum("knd,ndj->knj", normal, data.jacobian)  # (K, N, N*nu)
-        rhs = np.einsum("knd,knd->kn", normal, data.offset[None] - data.predicted)
-        rhs -= data.required_pred
+        coeff = data.normal_coeff  # (K, B, B*nu)
+        rhs = data.normal_offset - data.required_pred
         horizon_time = lay.horizon * data.dt
         reach = (data.profile.max_speed + np.hypot(*data.person_velocity.T)) * horizon_time
         keep = data.active & (data.margin > 0) & (data.margin < reach)

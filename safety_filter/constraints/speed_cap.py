@@ -61,8 +61,7 @@ class SpeedCap(ConstraintPart):
         n_cmd = lay.n_commands
         block = G.reshape(lay.n_blocks, self.per_step, lay.n)
         block[:] = self._static
-        grad_j = np.einsum("kd,kdj->kj", data.field_gradient, data.start_jacobian)  # (B, B*nu)
-        grad_j *= self.shrink
+        grad_j = self.shrink * data.field_jacobian  # (B, B*nu)
         block[:, :, :n_cmd] -= grad_j[:, None, :]
         ubar = data.linearization.reshape(-1)
         rhs = self.shrink * data.field_value - grad_j @ ubar
