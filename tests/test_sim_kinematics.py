@@ -66,3 +66,11 @@ def test_bad_limits_rejected():
         BaseLimits("tracked", (1, 0, 1), (-1, 0, -1), (1, 0, 1), (1, 0, 1))
     with pytest.raises(ConfigError):
         BaseLimits("unicycle", (1, 0, 1), (-1, 0, -1), (-1, 0, 1), (1, 0, 1))
+
+
+def test_reversing_brakes_to_zero_then_accelerates():
+    base = SimulatedBase(UNICYCLE, RobotState((0.0, 0.0), 0.0, (0.1, 0.0), 0.0))
+    first = base.step(Command(-1.0), 0.05).body_velocity()[0]
+    assert first == 0.0  # braking at 2.5 m/s^2 would overshoot 0: stops there this tick
+    second = base.step(Command(-1.0), 0.05).body_velocity()[0]
+    assert second == pytest.approx(-0.05)  # then reverse at the 1.0 m/s^2 acceleration limit

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import builtins
-import math
 
 import pytest
 from sim_logs import approach_log, header, tick
@@ -82,4 +81,15 @@ def test_missing_matplotlib_names_the_extra(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_matplotlib)
     with pytest.raises(MissingDependencyError, match=r"safety-filter\[plot\]"):
         viz.plot_speed_field(Person(1, (0.0, 0.0)))
-    assert math.isfinite(1.0)
+
+
+def test_mp4_without_ffmpeg_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(viz.shutil, "which", lambda name: None)
+    with pytest.raises(InvalidInputError, match="ffmpeg"):
+        viz.animate_run(crossing_log(), tmp_path / "run.mp4")
+
+
+@pytest.mark.skipif(viz.shutil.which("ffmpeg") is None, reason="ffmpeg not installed")
+def test_mp4_with_ffmpeg(tmp_path):
+    path = viz.animate_run(crossing_log(), tmp_path / "run.mp4", max_frames=6)
+    assert path.stat().st_size > 1000

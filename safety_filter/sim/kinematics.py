@@ -65,9 +65,13 @@ class BaseLimits:
 
 
 def _approach(current: float, target: float, accel: float, decel: float, dt: float) -> float:
-    """Move ``current`` towards ``target`` within the speeding-up / slowing-down limits."""
-    slowing = abs(target) < abs(current) or target * current < 0
-    step = (decel if slowing else accel) * dt
+    """Move ``current`` towards ``target`` within the speeding-up / slowing-down limits.
+
+    Reversing first brakes to 0 (at ``decel``), then speeds up the other way (at ``accel``).
+    """
+    if target * current < 0:
+        return current - math.copysign(min(abs(current), decel * dt), current)
+    step = (decel if abs(target) < abs(current) else accel) * dt
     return current + max(-step, min(step, target - current))
 
 
