@@ -32,6 +32,7 @@ from .constraints import (
     SpeedCap,
     TickData,
     fill_bounds,
+    static_bounds,
 )
 from .constraints.base import speeding_up, translational_speed
 from .prediction import Prediction
@@ -253,6 +254,7 @@ class QPBuilder:
             self.hard_rows[self.slices[part.name]] = part.hard
         self.pattern = np.vstack([part.pattern() for part in self.parts])
         self.P, self._track = self._hessian()
+        self._bounds = static_bounds(self.layout, profile)
 
     def _hessian(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         lay, w = self.layout, self.weights
@@ -295,7 +297,7 @@ class QPBuilder:
             rows = self.slices[part.name]
             part.fill(data, G[rows], h[rows])
         lb, ub = np.empty(lay.n), np.empty(lay.n)
-        fill_bounds(lay, data, lb, ub)
+        fill_bounds(lay, data, lb, ub, self._bounds)
         return QPProblem(
             self.P, q, G, h, lb, ub, hard_rows=self.hard_rows, pattern=self.pattern, meta={}
         )

@@ -10,7 +10,7 @@
 from .base import FILLER, ConstraintPart, Layout, TickData
 from .braking import Braking, braking_bound
 from .comfort import Comfort
-from .limits import Acceleration, SpeedBound, fill_bounds
+from .limits import Acceleration, SpeedBound, fill_bounds, static_bounds
 from .separation import Separation
 from .speed_cap import SpeedCap
 
@@ -27,4 +27,5 @@ __all__ = [
     "TickData",
     "braking_bound",
     "fill_bounds",
+    "static_bounds",
 ]

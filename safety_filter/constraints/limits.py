@@ -22,20 +22,33 @@ from .base import FILLER, ConstraintPart, Layout, TickData
 OCTAGON = 8
 
 
-def fill_bounds(
-    layout: Layout, data: TickData, lb: NDArray[np.float64], ub: NDArray[np.float64]
-) -> None:
-    """Write the variable bounds of this tick into ``lb``, ``ub`` (n,)."""
-    profile = data.profile
-    n_cmd, nu = layout.n_commands, layout.nu
+def static_bounds(layout: Layout, profile) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The tick-independent bounds (n,): velocity range for every block, slacks in [0, FILLER]."""
+    n_cmd = layout.n_commands
+    lb, ub = np.empty(layout.n), np.empty(layout.n)
     lb[:n_cmd] = np.tile(profile.min_velocity, layout.n_blocks)
     ub[:n_cmd] = np.tile(profile.max_velocity, layout.n_blocks)
     lb[n_cmd:] = 0.0
     ub[n_cmd:] = FILLER
-    yaw = nu - 1
+    return lb, ub
+
+
+def fill_bounds(
+    layout: Layout,
+    data: TickData,
+    lb: NDArray[np.float64],
+    ub: NDArray[np.float64],
+    static: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> None:
+    """Write the variable bounds of this tick into ``lb``, ``ub`` (n,) (``static``: the
+    precomputed :func:`static_bounds`)."""
+    low, high = static if static is not None else static_bounds(layout, data.profile)
+    lb[:] = low
+    ub[:] = high
+    yaw = layout.nu - 1
     lb[yaw] = max(lb[yaw], -data.yaw_bound)
     ub[yaw] = min(ub[yaw], data.yaw_bound)
-    if nu == 2:
+    if layout.nu == 2:
         lb[0] = max(lb[0], -data.speed_bound)
         ub[0] = min(ub[0], data.speed_bound)
 
@@ -49,6 +62,7 @@ class Acceleration(ConstraintPart):
     def __init__(self, layout: Layout) -> None:
         super().__init__(layout)
         self._fixed = self._matrix()
+        self._rhs: tuple[float, tuple, NDArray[np.float64]] | None = None
 
     def rows(self) -> int:
         return 2 * self.layout.nu * (self.layout.n_blocks - 1)
@@ -68,10 +82,13 @@ class Acceleration(ConstraintPart):
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         G[:] = self._fixed
-        lengths = np.asarray(self.layout.blocks, dtype=float)
-        gaps = (lengths[:-1] + lengths[1:]) / 2 * data.dt  # (B-1,) [s]
-        step = gaps[:, None] * np.asarray(data.profile.max_acceleration)[None, :]
-        h[:] = np.tile(step.reshape(-1), 2)
+        key = (data.dt, data.profile.max_acceleration)
+        if self._rhs is None or self._rhs[:2] != key:
+            lengths = np.asarray(self.layout.blocks, dtype=float)
+            gaps = (lengths[:-1] + lengths[1:]) / 2 * data.dt  # (B-1,) [s]
+            step = gaps[:, None] * np.asarray(data.profile.max_acceleration)[None, :]
+            self._rhs = (*key, np.tile(step.reshape(-1), 2))
+        h[:] = self._rhs[2]
 
 
 class SpeedBound(ConstraintPart):
