@@ -61,7 +61,11 @@ CASE_FIELDS = {
         "violation_ticks",
     ),
 }
-WORST_LISTED = 10
+WORST_LISTED = 12
+#: Worst cases listed per robot and kind.
+WORST_PER_GROUP = 3
+#: Colour scale of the heat maps: +- this margin [m] (beyond it the colour saturates).
+HEAT_LIMIT = 0.5
 
 
 def versions() -> dict[str, str | None]:
@@ -130,7 +134,14 @@ def summarize(
             g["worst_margin"] = margin
             g["worst_case"] = row["case_id"]
     failing = sorted((r for r in rows if _failed(r)), key=_margin_key)
-    ranked = sorted((r for r in rows if r.get("applicable")), key=_margin_key)
+    ranked = []
+    for key in groups:
+        robot, kind = key.split("/")
+        mine = [
+            r for r in rows if r["robot"] == robot and r["kind"] == kind and r.get("applicable")
+        ]
+        ranked += sorted(mine, key=_margin_key)[:WORST_PER_GROUP]
+    ranked.sort(key=_margin_key)
     counts = {
         k: sum(g[k] for g in groups.values())
         for k in ("cases", "passed", "failed", "not_applicable", "errors")
@@ -219,9 +230,10 @@ def _heat(rows: Sequence[dict[str, Any]], bins_a: np.ndarray, bins_v: np.ndarray
     return grid
 
 
-def _edges(values: Sequence[float], low: float, high: float, count: int) -> np.ndarray:
+def _edges(values: Sequence[float], low: float, high: float, count: int, grid: bool) -> np.ndarray:
+    """Cell edges: around the grid points (analytic) or ``count`` equal bins (closed loop)."""
     points = np.unique(np.round(values, 6))
-    if 1 < len(points) <= 12:
+    if grid and 1 < len(points):
         mids = (points[1:] + points[:-1]) / 2
         return np.concatenate(
             [[points[0] - (mids[0] - points[0])], mids, [points[-1] + (points[-1] - mids[-1])]]
@@ -246,17 +258,24 @@ def _plot_heatmap(rows: Sequence[dict[str, Any]], path: Path) -> None:
                 panels.append((robot, kind, mine))
     if not panels:
         return
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.8 * len(panels), 4), squeeze=False)
-    limit = max(max(abs(r["margin"]) for r in p[2]) for p in panels) or 1.0
-    for ax, (robot, kind, mine) in zip(axes[0], panels, strict=True):
-        bins_a = _edges([r["approach_angle_deg"] for r in mine], 0, 180, 6)
-        bins_v = _edges([r["human_speed"] for r in mine], 0, max(r["human_speed"] for r in mine), 5)
-        grid = _heat(mine, bins_a, bins_v)
-        mesh = ax.pcolormesh(bins_a, bins_v, grid, cmap="RdYlGn", vmin=-limit, vmax=limit)
+    columns = min(len(panels), 2)
+    lines = math.ceil(len(panels) / columns)
+    fig, axes = plt.subplots(lines, columns, figsize=(5.2 * columns, 4 * lines), squeeze=False)
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
+    for ax, (robot, kind, mine) in zip(axes.flat, panels, strict=False):
+        on_grid = kind == "analytic"
+        bins_a = _edges([r["approach_angle_deg"] for r in mine], 0, 180, 6, on_grid)
+        top = max(max(r["human_speed"] for r in mine), 1e-3)
+        bins_v = _edges([r["human_speed"] for r in mine], 0, top, 4, on_grid)
+        cells = _heat(mine, bins_a, bins_v)
+        mesh = ax.pcolormesh(
+            bins_a, bins_v, cells, cmap="RdYlGn", vmin=-HEAT_LIMIT, vmax=HEAT_LIMIT
+        )
         ax.set_xlabel("approach angle [deg] (0 head-on, 180 same way)")
         ax.set_ylabel("human speed [m/s]")
         ax.set_title(f"{robot}, {kind.replace('_', ' ')}: worst margin [m]", fontsize=9)
-        fig.colorbar(mesh, ax=ax)
+        fig.colorbar(mesh, ax=ax, extend="both")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -285,6 +304,16 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
         "Margin = distance the filter keeps (analytic: its budget; closed loop: the true "
         "separation, worst tick) minus the distance the standard requires, in metres, "
         "sensor origin to the person's centroid. Negative is a violation.",
+        "",
+        "How the checks work: the analytic check compares, for every robot speed, human speed and "
+        "approach angle of the grid, the distance the filter budgets (its own required distance "
+        "plus its braking bound) with the standard's required separation for the real robot. "
+        "The closed loop runs seeded encounters through the real SafetyFilter and simulator "
+        "(people are not reactive: some walk into or through the robot) and judges every tick "
+        "on the true states: while the robot moves towards a person faster than the standstill "
+        "tolerance, the separation must be at least the standard's requirement for its speed, "
+        "its acceleration and the person's closing speed. Stepping-out cases hide the person "
+        "until the robot is within the filter's own budgeted distance (+ appear_extra).",
         "",
         "## Results by robot and kind",
         "",
