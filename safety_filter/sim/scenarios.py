@@ -246,7 +246,7 @@ SCENARIOS: dict[str, Scenario] = {
         ),
         Scenario("crossing", "a person crosses the robot's path", 20.0, _crossing),
         Scenario("passing", "a person walks past the robot the other way", 20.0, _passing),
-        Scenario("overtaking", "the robot overtakes a slower person", 30.0, _overtaking),
+        Scenario("overtaking", "the robot overtakes a slower person", 40.0, _overtaking),
         Scenario("group", "a group of four walkers crosses the robot's path", 22.0, _group),
         Scenario("crowd-replay", "the robot crosses a replayed crowd", 25.0, _crowd_replay),
     )
