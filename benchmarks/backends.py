@@ -48,14 +48,18 @@ class Answer:
 
 @dataclass
 class Backend(ABC):
-    """Base adapter; subclasses implement ``solve`` and ``answer``. ``name`` is unique within a run
-    (e.g. "qpsolvers:osqp", "casadi:qpoases", "native:osqp-polish"); ``settings`` are the solver
+    """Base adapter; subclasses implement ``reset``, ``solve`` and ``answer``. ``name`` is unique
+    within a run (e.g. "qpsolvers:osqp", "filter:osqp[no-polish]"); ``settings`` are the solver
     options actually used, recorded with the results."""
 
     name: str
     mode: str
     preset: str
     settings: dict[str, Any] = field(default_factory=dict)
+
+    def recorded_settings(self) -> dict[str, Any]:
+        """The settings to record with the results."""
+        return dict(self.settings)
 
     @abstractmethod
     def reset(self, problem: QPProblem) -> None:
@@ -154,25 +158,21 @@ def _iterations(extras: dict) -> int:
 # --- casadi conic plugins, persistent ---------------------------------------------------------
 
 
-def casadi_options(plugin: str, eps_abs: float | None, polish: bool = True) -> dict[str, Any]:
+def casadi_options(plugin: str, eps_abs: float | None) -> dict[str, Any]:
     """Options for ``casadi.conic(..., plugin, ...)``: quiet, no exception on failure, and the
-    preset's tolerance where the plugin has one. DAQP gets proximal-point iterations
-    (``eps_prox``) because the filter's Hessian is only semidefinite in the slack directions."""
+    preset's tolerance where the plugin has one."""
     options: dict[str, Any] = {"error_on_fail": False}
     if plugin == "qpoases":
         options["printLevel"] = "none"
         if eps_abs is not None:
             options["terminationTolerance"] = eps_abs
     elif plugin == "osqp":
-        inner: dict[str, Any] = {"verbose": False, "polishing": polish}
+        inner: dict[str, Any] = {"verbose": False, "polishing": True}
         if eps_abs is not None:
             inner.update(eps_abs=eps_abs, eps_rel=0.0)
         options["osqp"] = inner
     elif plugin == "daqp":
-        inner = {"eps_prox": 1e-6}
-        if eps_abs is not None:
-            inner.update(primal_tol=eps_abs, dual_tol=eps_abs)
-        options["daqp"] = inner
+        options["daqp"] = {} if eps_abs is None else {"primal_tol": eps_abs, "dual_tol": eps_abs}
     elif plugin in ("proxqp", "piqp"):
         options[plugin] = {} if eps_abs is None else {"eps_abs": eps_abs, "eps_rel": 0.0}
     elif plugin == "highs":
@@ -187,9 +187,8 @@ def casadi_options(plugin: str, eps_abs: float | None, polish: bool = True) -> d
 @dataclass
 class CasadiConic(Backend):
     """``casadi.conic`` with a QP plugin, built once per problem shape (dense sparsity), called
-    each tick with the new data and the previous x, lam_a, lam_x as warm start. Whether the
-    plugin uses the warm start is the plugin's choice (OSQP, proxqp do; qpOASES re-initialises
-    unless hot-started by casadi)."""
+    each tick with the new data and the previous x, lam_a, lam_x as warm start (how much of it a
+    plugin uses is the plugin's and casadi's choice)."""
 
     plugin: str = ""
     _function: Any = None
@@ -223,9 +222,15 @@ class CasadiConic(Backend):
         }
 
     def solve(self, prepared: Any) -> Any:
-        return self._function(**prepared, **self._warm)
+        try:
+            return self._function(**prepared, **self._warm)
+        except RuntimeError as err:  # casadi's way of rejecting a problem or failing a plugin
+            return err
 
     def answer(self, raw: Any, problem: QPProblem) -> Answer:
+        if isinstance(raw, RuntimeError):
+            self._warm = {}
+            return Answer(None, False, f"error: {str(raw).splitlines()[-1][:120]}", None)
         stats = self._function.stats()
         found = bool(stats.get("success", False))
         x = np.asarray(raw["x"].full(), dtype=float).ravel()
@@ -245,6 +250,24 @@ class CasadiConic(Backend):
 # --- the filter's own backends, persistent --------------------------------------------------
 
 
+def backend_errors() -> tuple[type[BaseException], ...]:
+    """Errors a filter backend (or ``SafetyFilter.step`` through it) has been seen to raise
+    although its contract says it reports failures instead: the benchmark records them as
+    failed calls (with the error) rather than stopping the run."""
+    from qpsolvers.exceptions import QPError
+
+    from safety_filter.exceptions import SafetyFilterError
+
+    errors: list[type[BaseException]] = [SafetyFilterError, QPError, RuntimeError, ValueError]
+    try:
+        from osqp.interface import OSQPException
+
+        errors.append(OSQPException)
+    except ImportError:  # OSQP absent or without this class: nothing more to catch
+        pass
+    return tuple(errors)
+
+
 @dataclass
 class FilterBackend(Backend):
     """A backend of ``safety_filter.solvers`` exactly as the filter runs it: made by
@@ -259,24 +282,39 @@ class FilterBackend(Backend):
     polishing: bool | None = None
     _solver: Any = None
     _warm: NDArray[np.float64] | None = None
+    _setup_error: BaseException | None = None
 
     def reset(self, problem: QPProblem) -> None:
         from safety_filter.solvers import make_backend
 
         self._solver = make_backend(self.backend, **self.settings)
-        self._solver.setup(problem)
-        if self.polishing is not None:
-            self._solver._solver.update_settings(polishing=self.polishing)
+        self._setup_error = None
+        try:
+            self._solver.setup(problem)
+        except backend_errors() as err:
+            self._setup_error = err  # every solve of this pass fails with it
+        else:
+            if self.polishing is not None:
+                self._solver._solver.update_settings(polishing=self.polishing)
         self._warm = None
 
+    def recorded_settings(self) -> dict[str, Any]:
+        """The filter backend's limits (its other settings are the filter's defaults)."""
+        recorded: dict[str, Any] = {"make_backend": dict(self.settings)}
+        if self._solver is not None:
+            recorded.update(
+                time_limit_s=self._solver.time_limit, max_iterations=self._solver.max_iterations
+            )
+        if self.polishing is not None:
+            recorded["polishing"] = self.polishing
+        return recorded
+
     def solve(self, prepared: Any) -> Any:
-        from qpsolvers.exceptions import QPError
-
-        from safety_filter.exceptions import SafetyFilterError
-
+        if self._setup_error is not None:
+            return self._setup_error
         try:
             return self._solver.solve(prepared, warm_start=self._warm)
-        except (SafetyFilterError, QPError) as err:  # the backend broke its "never raises"
+        except backend_errors() as err:  # the backend broke its "never raises"
             return err
 
     def answer(self, raw: Any, problem: QPProblem) -> Answer:

@@ -146,6 +146,8 @@ class SolveCase(Case):
             "iterations": answer.iterations,
             **verdict.as_dict(),
         }
+        if verdict.reason in ("no answer", "solver reported failure"):
+            row["reason"] = f"{verdict.reason}: {answer.status}"[:80]
         if reference.source in ("none", "disputed"):
             row["ok"], row["reason"] = False, f"reference {reference.source}"
         return row

@@ -61,7 +61,7 @@ IPOPT_OPTIONS = {
 def build_nlp(safety_filter: SafetyFilter, record: dict) -> tuple[ca.Function, dict]:
     """The tick's nonlinear program (casadi nlpsol) and its bounds on g."""
     problem, data, slices = record["problem"], record["data"], record["slices"]
-    blocks = tuple(safety_filter.model.blocks)
+    blocks = tuple(safety_filter.config.blocks)
     nu = safety_filter.profile.nu
     ends = np.cumsum(blocks) - 1  # step index (0-based) of each block's end
     separation = np.zeros(problem.m, dtype=bool)

@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from checks import Tolerances
 from reference import Reference, reference_solution
 
@@ -66,6 +67,7 @@ class ProblemSet:
         problems: the QPs in tick order (ticks without a QP are absent).
         ticks: every tick's inputs, in order.
         references: the exact optimum of each problem (filled by :meth:`solve_references`).
+        invalid_ticks: ticks whose QP held NaN (or inf in P, q, G), left out of the set.
     """
 
     name: str
@@ -77,6 +79,7 @@ class ProblemSet:
     problems: list[QPProblem]
     ticks: list[TickInput]
     references: list[Reference] = field(default_factory=list)
+    invalid_ticks: list[int] = field(default_factory=list)
 
     def save(self, folder: str | Path) -> None:
         """Write ``NAME.npz`` and ``NAME.json`` into ``folder`` (created if needed)."""
@@ -110,6 +113,21 @@ class ProblemSet:
             ticks=[TickInput.from_dict(tick) for tick in description["ticks"]],
         )
 
+    def drop_invalid(self) -> list[int]:
+        """Remove the QPs with NaN anywhere or an infinite P, q or G (a filter bug: the
+        benchmark cannot judge answers to them); returns the ticks they came from."""
+        valid, dropped = [], []
+        for problem in self.problems:
+            finite = all(np.all(np.isfinite(a)) for a in (problem.P, problem.q, problem.G))
+            no_nan = not any(np.any(np.isnan(a)) for a in (problem.h, problem.lb, problem.ub))
+            if finite and no_nan:
+                valid.append(problem)
+            else:
+                dropped.append(int(problem.meta.get("tick", -1)))
+        self.problems = valid
+        self.invalid_ticks = dropped
+        return dropped
+
     def head(self, count: int) -> ProblemSet:
         """The first ``count`` QPs, and the ticks up to the last of them (tick order kept)."""
         problems = self.problems[:count]
@@ -130,6 +148,8 @@ class ProblemSet:
             "rows": first.m,
             "hard_rows": int(first.hard_rows.sum()) if first.hard_rows is not None else 0,
             "references": self.reference_sources(),
+            "invalid_qps": len(self.invalid_ticks),
+            "invalid_ticks": self.invalid_ticks[:20],
             "config_toml": self.config_toml,
         }
 

@@ -2,8 +2,9 @@
 
     python benchmarks/record.py --out DIR [--quick] [--robot scout_mini]
 
-Each set is a simulator scenario (``safety_filter.sim``) run with the paper's settings; a thin
-wrapper around the filter keeps, tick by tick, the inputs ``step`` received and the QP it solved
+Each set is a simulator scenario (``safety_filter.sim.scenarios.run_scenario``: the paper's
+settings, the simulator's perception and settling rules) run through a thin wrapper around the
+filter that keeps, tick by tick, the inputs ``step`` received and the QP it solved
 (``SafetyFilter.last_problem``). The sets (:data:`SETS`):
 
 - 1 person: ``approach-standing``, ``approach-walking``, ``crossing``;
@@ -28,8 +29,6 @@ from problem_sets import ProblemSet, TickInput, saved_sets
 
 from safety_filter import FilterConfig, SafetyFilter
 from safety_filter.sim import scenarios
-from safety_filter.sim.perception import Perception, PerceptionSettings
-from safety_filter.sim.simulation import Simulation
 from safety_filter.types import Person, RobotState
 
 #: The dense scene used for the crowd sets (in ``<repo>/../shared/data/pedestrians``).
@@ -39,7 +38,8 @@ CROWD_FILE = "students001.txt"
 @dataclasses.dataclass(frozen=True)
 class SetSpec:
     """A problem set to record: scenario name, people limit (None: all), duration [s]
-    (None: the scenario's), and the duration used by ``--quick`` [s]."""
+    (None: the scenario's), and the duration used by ``--quick`` [s]. Runs end earlier when the
+    scenario settles."""
 
     scenario: str
     people: int | None
@@ -110,39 +110,22 @@ def record_set(spec: SetSpec, robot: str, quick: bool, seed: int = 0) -> Problem
     slots = max(FilterConfig().max_people, spec.people or 0)
     config = FilterConfig(robot=robot, max_people=slots)
     recorder = RecordingFilter(SafetyFilter(config), spec.people)
-    profile = config.profile
-    scenario = scenarios.SCENARIOS[spec.scenario]
-    duration = spec.quick_duration if quick else (spec.duration or scenario.duration)
-    context = scenarios.ScenarioContext(
+    duration = spec.quick_duration if quick else spec.duration
+    scenarios.run_scenario(
+        spec.scenario,
         robot=robot,
-        kinematics=profile.kinematics,
-        cruise_speed=min(1.0, float(profile.max_speed)),
         seed=seed,
         duration=duration,
         people_file=crowd_file() if spec.scenario == "crowd-replay" else None,
+        safety_filter=recorder,
     )
-    setup = scenario.build(context)
-    until = scenarios.Settled(
-        hold=scenarios.SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=0.3
-    )
-    Simulation(
-        recorder,
-        robot=setup.robot,
-        people=setup.people,
-        planner=setup.planner,
-        duration=duration,
-        perception=Perception(PerceptionSettings(latency=float(profile.t1)), seed=seed),
-        until=until,
-        metadata={"scenario": spec.scenario, "robot": robot, "seed": seed},
-        goal=setup.goal,
-    ).run()
     return ProblemSet(
         name=spec.name,
         scenario=spec.scenario,
         people=recorder.most_people,
         robot=robot,
         config_toml=config.to_toml(),
-        nu=profile.nu,
+        nu=config.profile.nu,
         problems=recorder.problems,
         ticks=recorder.ticks,
     )
@@ -164,6 +147,13 @@ def problem_sets(
                 f"{len(recorded.problems)} QPs, up to {recorded.people} people"
             )
     sets = [ProblemSet.load(folder, name) for name in names]
+    for problem_set in sets:
+        dropped = problem_set.drop_invalid()
+        if dropped:
+            print(
+                f"WARNING {problem_set.name}: {len(dropped)} QPs with NaN/inf data left out "
+                f"(ticks {dropped[:10]}{' ...' if len(dropped) > 10 else ''})"
+            )
     return [s for s in sets if s.problems]
 
 

@@ -118,8 +118,9 @@ def solve_table(rows: Sequence[dict], budget_us: float) -> str:
             f"\n**{people} {'person' if people == 1 else 'people'}** ({group[0]['group']}; "
             "times in us)\n",
             "| backend | mode | solves | success | wrong | median | p90 | p99 | p99.9 | max "
-            f"| miss > {_us(budget_us)} | sh. geomean | max hard viol. | max u0 err. |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+            f"| miss > {_us(budget_us)} | sh. geomean | max hard viol. | max u0 err. "
+            "| main failure |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in group:
             lines.append(
@@ -128,7 +129,8 @@ def solve_table(rows: Sequence[dict], budget_us: float) -> str:
                 f"| {row['wrong']} | {_us(row['median'])} | {_us(row['p90'])} "
                 f"| {_us(row['p99'])} | {_us(row['p99.9'])} | {_us(row['max'])} "
                 f"| {_percent(row['deadline_miss'])} | {_us(row['shifted_geomean'])} "
-                f"| {_sci(row['max_hard_violation'])} | {_sci(row['max_u0_error'])} |"
+                f"| {_sci(row['max_hard_violation'])} | {_sci(row['max_u0_error'])} "
+                f"| {_main_failure(row.get('failures') or {})} |"
             )
     return "\n".join(lines)
 
@@ -166,6 +168,14 @@ def nlp_table(rows: Sequence[dict]) -> str:
             f"| {_sci(row['u0_gap_max'])} |"
         )
     return "\n".join(lines)
+
+
+def _main_failure(failures: dict[str, int]) -> str:
+    """The most frequent failed check, e.g. "objective gap (38)"; "" when none."""
+    if not failures:
+        return ""
+    reason, count = max(failures.items(), key=lambda item: item[1])
+    return f"{reason.split(' (')[0][:40]} ({count})"
 
 
 def _finite_or_inf(value: float) -> float:
@@ -271,14 +281,15 @@ def markdown(results: dict) -> str:
         "",
         "## Problem sets (recorded in tick order through the real SafetyFilter)",
         "",
-        "| set | scenario | people | QPs | variables | rows (hard) | references |",
-        "|---|---|---|---|---|---|---|",
+        "| set | scenario | people | QPs | variables | rows (hard) | references | invalid QPs |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for item in results["problem_sets"]:
         refs = ", ".join(f"{k} {v}" for k, v in item["references"].items())
         lines.append(
             f"| {item['name']} | {item['scenario']} | {item['people']} | {item['qps']} "
-            f"| {item['variables']} | {item['rows']} ({item['hard_rows']}) | {refs} |"
+            f"| {item['variables']} | {item['rows']} ({item['hard_rows']}) | {refs} "
+            f"| {item['invalid_qps']} |"
         )
     lines += ["", "## QP solves (cold and warm persistent)", solve_table(results["solve"], budget)]
     if results.get("tick"):

@@ -131,7 +131,7 @@ def solve_rows(cases: list[SolveCase], names: list[str], budget_us: float) -> li
                     "backend": name,
                     "mode": backend.mode,
                     "preset": backend.preset,
-                    "settings": backend.settings,
+                    "settings": backend.recorded_settings(),
                     "group": "+".join(case.problem_set.name for case in group),
                     "people": people,
                     **figures,

@@ -74,14 +74,15 @@ def profiles(
 
 def summarise_ticks(rows: Sequence[dict], budget_us: float) -> dict:
     """Whole-tick figures: percentiles and deadline misses of ``step`` over every tick [us],
-    medians of its parts over the ticks that solved a QP, and the fraction of stops."""
+    medians of its parts over the ticks that solved a QP, the fraction of stops (emergency stop,
+    invalid input, or ``step`` raised) and how many times ``step`` raised."""
     times = np.array([row["time_us"] for row in rows], dtype=float)
-    with_qp = [row for row in rows if row["solver_status"]]
+    with_qp = [row for row in rows if row["solver_status"] and row["status"] != "raised"]
 
     def median(key: str) -> float:
         return float(np.median([row[key] for row in with_qp])) if with_qp else float("nan")
 
-    stops = sum(row["status"] in ("stop", "invalid_input") for row in rows)
+    stops = sum(row["status"] in ("stop", "invalid_input", "raised") for row in rows)
     return {
         "samples": len(rows),
         "qp_ticks": len(with_qp),
@@ -90,6 +91,7 @@ def summarise_ticks(rows: Sequence[dict], budget_us: float) -> dict:
         "solve_median": median("solve_us"),
         "smoothing_median": median("rest_us"),
         "stop_rate": stops / len(rows) if rows else float("nan"),
+        "raised": sum(row["status"] == "raised" for row in rows),
     }
 
 

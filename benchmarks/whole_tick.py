@@ -15,6 +15,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from backends import backend_errors
 from harness import Case
 from problem_sets import ProblemSet
 
@@ -69,6 +70,7 @@ class TickCase(Case):
         for tick in ticks[:warmup]:
             safety_filter.step(nominal=tick.nominal, robot=tick.robot, people=tick.people, t=tick.t)
         rows: list[dict] = []
+        errors = backend_errors()
         clock = time.perf_counter_ns
         spent, cap_ns = 0, cap_s * 1e9
         for _ in range(passes):
@@ -77,28 +79,37 @@ class TickCase(Case):
             safety_filter.reset()
             for index, tick in enumerate(ticks):
                 start = clock()
-                result = safety_filter.step(
-                    nominal=tick.nominal, robot=tick.robot, people=tick.people, t=tick.t
-                )
+                try:
+                    result = safety_filter.step(
+                        nominal=tick.nominal, robot=tick.robot, people=tick.people, t=tick.t
+                    )
+                except errors as err:  # step must never raise: recorded, reported
+                    result = err
                 elapsed = clock() - start
                 spent += elapsed
-                info = result.diagnostics
-                build, solve = 1e6 * info["build_time"], 1e6 * info["solve_time"]
-                rows.append(
-                    {
-                        "backend": f"tick:{self.solver}",
-                        "set": self.problem_set.name,
-                        "people": self.problem_set.people,
-                        "tick": index,
-                        "round": round_index,
-                        "time_us": elapsed / 1e3,
-                        "status": str(result.status.value),
-                        "solver_status": info["solver_status"],
-                        "build_us": build,
-                        "solve_us": solve,
-                        "rest_us": max(1e6 * info["tick_time"] - build - solve, 0.0),
-                    }
-                )
+                row = {
+                    "backend": f"tick:{self.solver}",
+                    "set": self.problem_set.name,
+                    "people": self.problem_set.people,
+                    "tick": index,
+                    "round": round_index,
+                    "time_us": elapsed / 1e3,
+                }
+                if isinstance(result, BaseException):
+                    row.update(status="raised", solver_status=f"raised {result!r}"[:80])
+                    row.update(build_us=float("nan"), solve_us=float("nan"), rest_us=float("nan"))
+                    safety_filter.reset()
+                else:
+                    info = result.diagnostics
+                    build, solve = 1e6 * info["build_time"], 1e6 * info["solve_time"]
+                    row.update(
+                        status=str(result.status.value),
+                        solver_status=info["solver_status"],
+                        build_us=build,
+                        solve_us=solve,
+                        rest_us=max(1e6 * info["tick_time"] - build - solve, 0.0),
+                    )
+                rows.append(row)
                 if spent > cap_ns:
                     break
         return rows
