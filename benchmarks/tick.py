@@ -40,44 +40,58 @@ def _pin() -> str:
     return ", ".join(notes)
 
 
-def crowd(count: int, tick: int, dt: float, rng_seed: int, robot_x: float) -> list[Person]:
-    """``count`` people walking on seeded straight lines, 1-6 m around the robot."""
+def crowd(count: int, tick: int, dt: float, rng_seed: int, center) -> list[Person]:
+    """``count`` people walking on seeded straight lines in a 9 m x 8 m box around ``center``
+    (people leaving the box come back on the other side)."""
     rng = np.random.default_rng(rng_seed)
     start = rng.uniform([-3.0, -4.0], [6.0, 4.0], size=(count, 2))
-    start[:, 0] += robot_x
     speed = rng.uniform(0.0, 1.4, size=count)
     angle = rng.uniform(-math.pi, math.pi, size=count)
     velocity = np.stack([speed * np.cos(angle), speed * np.sin(angle)], axis=1)
-    position = start + velocity * (tick % 200) * dt
-    # keep the crowd around the robot: people who wandered off come back on the other side
-    position[:, 0] = robot_x - 3.0 + (position[:, 0] - robot_x + 3.0) % 9.0
-    position[:, 1] = -4.0 + (position[:, 1] + 4.0) % 8.0
+    offset = start + velocity * tick * dt
+    offset[:, 0] = -3.0 + (offset[:, 0] + 3.0) % 9.0
+    offset[:, 1] = -4.0 + (offset[:, 1] + 4.0) % 8.0
+    position = offset + np.asarray(center)
     return [Person(i, tuple(position[i]), tuple(velocity[i])) for i in range(count)]
 
 
 def run_case(robot: str, solver: str, people: int, samples: int, warmup: int) -> dict:
+    """Closed loop: the robot moves with the filter's output (unicycle/holonomic kinematics)."""
     config = FilterConfig(robot=robot, solver=solver)
     filt = SafetyFilter(config)
     dt = config.dt
     times = np.empty(samples, dtype=np.int64)
+    cpu = np.empty(samples, dtype=np.int64)
+    parts = np.zeros((samples, 2))
     statuses: dict[str, int] = {}
-    x = 0.0
+    pose = np.zeros(3)
+    command = Command.zero()
     for tick in range(warmup + samples):
-        crowd_now = crowd(people, tick, dt, 7, x) if people else []
-        state = RobotState((x, 0.0), 0.0, (0.5, 0.0), 0.0)
-        nominal = Command(0.8, 0.0, 0.2 * math.sin(0.05 * tick))
-        begin = time.perf_counter_ns()
+        crowd_now = crowd(people, tick, dt, 7, pose[:2]) if people else []
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
+        state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
+        nominal = Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
+        begin, begin_cpu = time.perf_counter_ns(), time.thread_time_ns()
         result = filt.step(nominal, state, crowd_now, t=tick * dt)
-        elapsed = time.perf_counter_ns() - begin
-        x = (x + 0.02) % 5.0
+        elapsed, elapsed_cpu = time.perf_counter_ns() - begin, time.thread_time_ns() - begin_cpu
+        command = result.command
+        pose += dt * np.array([world[0], world[1], command.wz])
         if tick >= warmup:
             times[tick - warmup] = elapsed
+            cpu[tick - warmup] = elapsed_cpu
+            diag = result.diagnostics  # built after the timing (lazy)
+            parts[tick - warmup] = (diag["build_time"], diag["solve_time"])
             statuses[result.status.value] = statuses.get(result.status.value, 0) + 1
-    us = times / 1e3
+    us, cpu_us = times / 1e3, cpu / 1e3
     return {
         "median": float(np.median(us)),
         "p99": float(np.percentile(us, 99)),
         "max": float(np.max(us)),
+        "cpu_median": float(np.median(cpu_us)),
+        "cpu_p99": float(np.percentile(cpu_us, 99)),
+        "build": float(np.median(parts[:, 0]) * 1e6),
+        "solve": float(np.median(parts[:, 1]) * 1e6),
         "statuses": statuses,
     }
 
@@ -95,8 +109,12 @@ def main(argv: list[str] | None = None) -> int:
     machine = platform.processor() or platform.machine()
     print(f"# {machine}, Python {sys.version.split()[0]}, {_pin()}")
     print(f"# SafetyFilter.step, default N/K, {args.samples} samples after {args.warmup} warm-up")
+    print("# wall: perf_counter_ns; cpu: thread_time_ns (excludes time the core was taken by")
+    print("# other processes); build/solve: medians of the step's own diagnostics")
     header = f"{'robot':<11} {'solver':<20} {'people':>6} {'median_us':>10} {'p99_us':>9}"
-    print(f"{header} {'max_us':>9}  statuses")
+    print(
+        f"{header} {'max_us':>9} {'cpu_med':>8} {'cpu_p99':>8} {'build':>7} {'solve':>7}  statuses"
+    )
     for robot in args.robots:
         for solver in args.solvers:
             for people in args.people:

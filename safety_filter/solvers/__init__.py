@@ -23,6 +23,24 @@ from collections.abc import Callable
 from ..exceptions import ConfigError, MissingDependencyError
 from .base import Backend, SolveResult, SolveStatus
 
+#: Accuracy of each backend on the filter's QPs: largest |u_0 - reference| (a dense
+#: active-set answer) the tests accept [m/s, rad/s]. One place for every backend; a name not
+#: listed gets DEFAULT_TOLERANCE. First-order (ADMM) and interior-point solvers are looser.
+TOLERANCES: dict[str, float] = {
+    "daqp": 1e-6,
+    "osqp": 1e-4,
+    "qpsolvers:daqp": 1e-6,
+    "qpsolvers:quadprog": 1e-6,
+    "qpsolvers:clarabel": 1e-5,
+    "qpsolvers:piqp": 1e-5,
+    "qpsolvers:proxqp": 1e-4,
+    "qpsolvers:osqp": 1e-3,
+    "casadi:daqp": 1e-6,
+    "casadi:qpoases": 1e-6,
+    "casadi:osqp": 1e-3,
+}
+DEFAULT_TOLERANCE = 1e-4
+
 _FACTORIES: dict[str, Callable[..., Backend]] = {}
 _MISSING: dict[str, str] = {}
 
@@ -74,7 +92,9 @@ def available_solvers() -> list[str]:
 def make_backend(name: str, **settings) -> Backend:
     """A new backend by name (``settings``: time_limit [s], max_iterations)."""
     if name in _FACTORIES:
-        return _FACTORIES[name](**settings)
+        backend = _FACTORIES[name](**settings)
+        backend.tolerance = TOLERANCES.get(name, DEFAULT_TOLERANCE)
+        return backend
     family = name.split(":")[0]
     for key, package in _MISSING.items():
         if key == name or key == f"{family}:*":
@@ -84,4 +104,12 @@ def make_backend(name: str, **settings) -> Backend:
     raise ConfigError(f"unknown solver {name!r}; available: {', '.join(available_solvers())}")
 
 
-__all__ = ["Backend", "SolveResult", "SolveStatus", "available_solvers", "make_backend"]
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "TOLERANCES",
+    "Backend",
+    "SolveResult",
+    "SolveStatus",
+    "available_solvers",
+    "make_backend",
+]

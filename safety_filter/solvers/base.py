@@ -64,8 +64,9 @@ class Backend:
     """
 
     name: str = ""
-    #: Largest |difference| of u_0 to the reference solution on well-posed problems (tests).
-    tolerance: float = 1e-5
+    #: Largest |u_0 - reference| expected on the filter's QPs [same units as u]; set from
+    #: :data:`safety_filter.solvers.TOLERANCES` by ``make_backend``.
+    tolerance: float = 1e-4
 
     def __init__(self, *, time_limit: float = 0.02, max_iterations: int = 1000) -> None:
         self.time_limit = float(time_limit)

@@ -21,7 +21,6 @@ except ImportError:  # pragma: no cover - optional dependency
     casadi = None
 
 PLUGINS = ("daqp", "osqp", "qpoases")
-TOLERANCES = {"daqp": 1e-6, "qpoases": 1e-6, "osqp": 1e-3}
 _INF = 1e30
 
 
@@ -63,7 +62,6 @@ class CasadiBackend(Backend):
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.plugin = plugin
         self.name = f"casadi:{plugin}"
-        self.tolerance = TOLERANCES.get(plugin, 1e-4)
         self._conic = None
 
     def setup(self, problem: QPProblem) -> None:

@@ -36,10 +36,9 @@ _INF = 1e30
 
 
 class DaqpBackend(Backend):
-    """Native DAQP; tolerance on u_0 vs the reference: 1e-6."""
+    """Native DAQP with a persistent workspace."""
 
     name = "daqp"
-    tolerance = 1e-6
 
     def __init__(self, *, time_limit: float = 0.02, max_iterations: int = 1000) -> None:
         if daqp is None:

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from ..constraints.base import FILLER
 from ..qp_problem import QPProblem
 from .base import Backend, SolveResult, SolveStatus
 
@@ -38,10 +39,9 @@ def _status(value: int) -> SolveStatus:
 
 
 class OsqpBackend(Backend):
-    """Native OSQP with polishing; tolerance on u_0 vs the reference: 1e-4."""
+    """Native OSQP with polishing."""
 
     name = "osqp"
-    tolerance = 1e-4
 
     def __init__(
         self, *, time_limit: float = 0.02, max_iterations: int = 4000, eps: float = 1e-6
@@ -97,6 +97,9 @@ class OsqpBackend(Backend):
     def _limits(problem: QPProblem) -> tuple[np.ndarray, np.ndarray]:
         lower = np.concatenate([np.full(problem.m, -_INF), problem.lb])
         upper = np.concatenate([problem.h, problem.ub])
+        # Filler rows and open slack bounds are "no bound": say so (finite 1e6 bounds would
+        # enter OSQP's scaling and slow it down by orders of magnitude).
+        upper[upper >= FILLER] = _INF
         return lower, upper
 
     def solve(self, problem: QPProblem, warm_start=None) -> SolveResult:

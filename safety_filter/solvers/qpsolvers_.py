@@ -24,16 +24,6 @@ SETTINGS = {
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "check_duality_gap": True},
 }
 
-#: Per-solver tolerance on u_0 against the reference (interior-point / ADMM are looser).
-TOLERANCES = {
-    "quadprog": 1e-6,
-    "daqp": 1e-6,
-    "clarabel": 1e-5,
-    "piqp": 1e-5,
-    "proxqp": 1e-4,
-    "osqp": 1e-3,
-}
-
 
 class QpsolversBackend(Backend):
     """``qpsolvers.solve_problem`` with the given solver, cold."""
@@ -48,7 +38,6 @@ class QpsolversBackend(Backend):
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.solver = solver
         self.name = f"qpsolvers:{solver}"
-        self.tolerance = TOLERANCES.get(solver, 1e-4)
 
     def solve(self, problem: QPProblem, warm_start=None) -> SolveResult:
         qp = qpsolvers.Problem(
