@@ -3,8 +3,10 @@
 - :func:`plot_run`: the paper's Fig. 6 and Fig. 9 side by side. Left, top-down: each person's
   golden-ratio zones (red safety zone to green distant social zone) stretched by their motion
   (:func:`~safety_filter.proxemics.directional_safety_distance`), their path in blue, the
-  robot's path and its camera field of view in light blue. Right: robot speed against the
-  distance to the engaged (else the nearest) person, over the zone bands.
+  robot's path and its camera field of view in light blue, drawn where the robot stopped by the
+  engaged person, else at its closest approach. Right: robot speed against the distance to the
+  engaged person over the zone bands (Fig. 9); without an engaged person, speed and distance
+  to the nearest person over time, on the zone the robot is in.
 - :func:`animate_run`: the top-down view over time, as a GIF (pillow) or MP4 (ffmpeg).
 - :func:`plot_speed_field`: contours of the speed-limit field around one (moving) person.
 
@@ -29,6 +31,7 @@ from .proxemics import (
     motion_heading,
     person_fields,
     speed_limit,
+    zone_index,
 )
 from .sim.log import RunLog
 from .types import Person
@@ -174,32 +177,69 @@ def _people_at(log: RunLog, k: int) -> list[Person]:
 
 
 def _snapshot_tick(log: RunLog) -> int:
-    """The tick to draw the zones at: the robot's stop, else its closest approach."""
+    """The tick to draw the zones at: where the robot stopped by the engaged person, else its
+    closest approach to anyone (the last tick if nobody was there)."""
     from .sim.metrics import compute_metrics
 
-    metrics = compute_metrics(log)
-    times = log.t
-    if metrics.time_to_stop is not None:
-        return int(np.argmin(np.abs(times - metrics.time_to_stop)))
+    if log.engaged_id() is not None:
+        metrics = compute_metrics(log)
+        if metrics.time_to_stop is not None:
+            return int(np.argmin(np.abs(log.t - metrics.time_to_stop)))
+    nearest = _nearest_distance(log)
+    return int(np.nanargmin(nearest)) if np.any(np.isfinite(nearest)) else len(log.ticks) - 1
+
+
+def _nearest_distance(log: RunLog) -> np.ndarray:
+    """(T,) distance [m] from the robot to the nearest person per tick (NaN: nobody)."""
     pos = log.robot_position
-    best, best_k = math.inf, len(log.ticks) - 1
+    out = np.full(len(log.ticks), np.nan)
     for k, tick in enumerate(log.ticks):
-        for r in tick["people"]:
-            d = math.hypot(r["x"] - pos[k, 0], r["y"] - pos[k, 1])
-            if d < best:
-                best, best_k = d, k
-    return best_k
+        if tick["people"]:
+            xy = np.array([(r["x"], r["y"]) for r in tick["people"]])
+            out[k] = float(np.min(np.hypot(xy[:, 0] - pos[k, 0], xy[:, 1] - pos[k, 1])))
+    return out
 
 
-def _reference_person(log: RunLog, k: int) -> int | str | None:
-    engaged = log.engaged_id()
-    if engaged is not None:
-        return engaged
-    people = log.ticks[k]["people"]
-    if not people:
-        return None
-    x, y = log.robot_position[k]
-    return min(people, key=lambda r: math.hypot(r["x"] - x, r["y"] - y))["id"]
+def _innermost_zone(log: RunLog) -> np.ndarray:
+    """(T,) index into ZONE_NAMES of the innermost zone the robot is in, over all people."""
+    params = log.params
+    pos = log.robot_position
+    out = np.full(len(log.ticks), len(ZONE_NAMES) - 1)
+    for k in range(len(log.ticks)):
+        people = _people_at(log, k)
+        if people:
+            _, _, d_safety = person_fields(pos[k], people, params)
+            xy = np.array([p.position for p in people])
+            distance = np.hypot(xy[:, 0] - pos[k, 0], xy[:, 1] - pos[k, 1])
+            out[k] = int(np.min(zone_index(distance, d_safety, phi=params.phi)))
+    return out
+
+
+def _time_profile(ax, log: RunLog) -> None:
+    """Robot speed and distance to the nearest person over time, on the zone the robot is in."""
+    t = log.t
+    zone = _innermost_zone(log)
+    edges = np.concatenate([[t[0]], (t[1:] + t[:-1]) / 2, [t[-1]]])
+    starts = np.nonzero(np.diff(np.concatenate([[-1], zone])))[0]
+    for start, end in zip(starts, [*starts[1:], len(zone)], strict=True):
+        if zone[start] < len(ZONE_COLOURS):
+            ax.axvspan(edges[start], edges[end], color=ZONE_COLOURS[zone[start]], alpha=0.3, lw=0)
+    speed = np.hypot(*log.robot_velocity.T)
+    nominal = np.hypot(*log.commands("nominal")[:, :2].T)
+    ax.plot(t, nominal, "--", color="grey", lw=1, label="nominal command")
+    ax.plot(t, speed, color="black", lw=1.8, label="robot speed")
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(0.0, max(1.05 * float(max(speed.max(), nominal.max())), 0.1))
+    ax.set_xlabel("time [s]  (background: the innermost zone the robot is in)")
+    ax.set_ylabel("speed [m/s]")
+    ax.grid(alpha=0.3)
+    twin = ax.twinx()
+    twin.plot(t, _nearest_distance(log), color=PERSON_PATH_COLOUR, lw=1.4, label="nearest person")
+    twin.set_ylabel("distance to the nearest person [m]", color=PERSON_PATH_COLOUR)
+    twin.set_ylim(bottom=0.0)
+    lines = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
+    ax.legend(handles=lines, loc="lower left", fontsize=8)
+    ax.set_title("robot speed and nearest person over time")
 
 
 def _top_down(ax, log: RunLog, k: int, *, view: tuple) -> None:
@@ -279,7 +319,7 @@ def _zone_legend(ax):
 
 
 def _view(
-    log: RunLog, margin: float = 1.5, min_aspect: float = 0.6
+    log: RunLog, margin: float = 2.0, min_aspect: float = 0.6
 ) -> tuple[float, float, float, float]:
     """Plot limits [m] around the robot's path and the people near it."""
     pos = log.robot_position
@@ -292,8 +332,8 @@ def _view(
     ]
     if near:
         pts = np.asarray(near)
-        lo = np.minimum(lo, pts.min(axis=0) - margin)
-        hi = np.maximum(hi, pts.max(axis=0) + margin)
+        lo = np.minimum(lo, pts.min(axis=0) - 1.5 * margin)
+        hi = np.maximum(hi, pts.max(axis=0) + 1.5 * margin)
     # No thinner than min_aspect (height / width) either way, so the zones stay readable.
     size = hi - lo
     centre = (hi + lo) / 2
@@ -314,20 +354,19 @@ def plot_run(log: RunLog, path: str | Path | None = None, *, title: str | None =
     _top_down(top, log, k, view=_view(log))
     top.set_title(f"top-down at t = {log.t[k]:.1f} s")
     handles, _ = top.get_legend_handles_labels()
-    top.legend(
+    fig.legend(
         handles=handles + _zone_legend(top),
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.13),
-        ncol=4,
+        loc="outside lower left",
+        ncol=5,
         fontsize=7,
         frameon=False,
     )
 
-    ref = _reference_person(log, k)
-    if ref is not None:
-        _speed_profile(profile, log, ref, k)
+    engaged = log.engaged_id()
+    if engaged is not None:
+        _speed_profile(profile, log, engaged, k)
     else:
-        profile.text(0.5, 0.5, "nobody in the scene", ha="center", transform=profile.transAxes)
+        _time_profile(profile, log)
     fig.suptitle(title or _title(log))
     if path is not None:
         fig.savefig(path, dpi=110)

@@ -43,7 +43,7 @@ def test_plot_run_writes_png(tmp_path):
         path = tmp_path / f"{name}.png"
         fig = viz.plot_run(log, path)
         assert path.stat().st_size > 20_000
-        assert len(fig.axes) == 2
+        assert len(fig.axes) in (2, 3)  # top-down, profile (+ twin distance axis over time)
 
 
 def test_animation_gif(tmp_path):
