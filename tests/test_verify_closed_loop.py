@@ -181,3 +181,30 @@ def test_default_configuration_passes_quick_sweep_both_robots(tmp_path):
     assert sorted(targets) == ["go1", "scout_mini"]
     result = run_campaign(targets, iso, tmp_path / "out", sweep=SweepSettings.quick(), report=False)
     assert result.passed, result.summary["failing_cases"]
+
+
+def test_filter_claiming_stronger_brakes_fails():
+    """The configuration claims 5 m/s^2 of emergency deceleration; the real Scout Mini brakes at
+    2.5: the filter approaches too fast, both in the analytic check and on the real base."""
+    from safety_filter.verify import analytic_cases
+    from safety_filter.verify.analytic import evaluate_analytic
+
+    claim = {
+        "base": "scout_mini",
+        "emergency_deceleration": [5.0, 5.0],
+        "emergency_jerk": [30.0, 30.0],
+    }
+    unsafe = FilterConfig(robot=RobotProfile.from_dict(claim))
+    plant = default_plant(unsafe.profile)
+    assert plant.decel == pytest.approx(2.5)  # judged on the real robot, not on the claim
+    cases = analytic_cases("scout_mini", 1.5, THIN_SLACK, SweepSettings.quick())
+    failing = [
+        r
+        for r in (evaluate_analytic(c, unsafe, plant, THIN_SLACK) for c in cases)
+        if not r["passed"]
+    ]
+    assert failing and max(r["robot_speed"] for r in failing) == pytest.approx(1.5)
+    bad = evaluate_closed_loop(_encounter("scout_mini"), unsafe, plant, THIN_SLACK)
+    assert not bad["passed"]
+    safe = FilterConfig(robot="scout_mini")
+    assert evaluate_closed_loop(_encounter("scout_mini"), safe, plant, THIN_SLACK)["passed"]

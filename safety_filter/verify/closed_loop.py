@@ -27,9 +27,10 @@ from __future__ import annotations
 import logging
 import math
 import zlib
+from dataclasses import replace
 from typing import Any
 
-from ..config import FilterConfig
+from ..config import PROFILES, FilterConfig
 from ..sim.people import PeopleModel
 from ..types import Person, RobotState
 from .analytic import filter_budget
@@ -94,8 +95,23 @@ def _case_seed(case: Case) -> int:
     return zlib.crc32(case.id.encode("utf-8"))
 
 
-def simulate(case: Case, config: FilterConfig):
-    """Run the encounter; returns the simulator's result (log and metrics)."""
+def real_base(config: FilterConfig, plant: Plant):
+    """The simulated base of the real robot: the preset of the profile's name (else the
+    profile), its translational deceleration scaled down when ``plant`` declares weaker brakes
+    than the preset's. The filter's configuration may claim other limits; the robot keeps its own.
+    """
+    from ..sim.kinematics import BaseLimits, SimulatedBase
+
+    real = PROFILES.get(config.profile.name, config.profile)
+    limits = BaseLimits.from_profile(real)
+    factor = min(1.0, plant.decel / real.brake_deceleration)
+    decel = (limits.decel[0] * factor, limits.decel[1] * factor, limits.decel[2])
+    return SimulatedBase(replace(limits, decel=decel), RobotState())
+
+
+def simulate(case: Case, config: FilterConfig, plant: Plant):
+    """Run the encounter on the real robot's base (:func:`real_base`); returns the simulator's
+    result (log and metrics)."""
     from ..filter import SafetyFilter
     from ..sim.people import ConstantVelocity, Standing
     from ..sim.perception import Perception, PerceptionSettings
@@ -135,6 +151,7 @@ def simulate(case: Case, config: FilterConfig):
         until=lambda s: math.dist(s.robot.position, goal) < 0.3,
         metadata={"case_id": case.id},
         goal=goal,
+        base=real_base(config, plant),
     )
     # The filter logs every emergency stop; the campaign counts them (fallback_ticks) instead.
     filter_log = logging.getLogger("safety_filter.filter")
@@ -232,7 +249,7 @@ def evaluate_closed_loop(
     case: Case, config: FilterConfig, plant: Plant, iso: IsoSettings
 ) -> dict[str, Any]:
     """One closed-loop case as a results row (see :data:`~.store.COLUMNS`)."""
-    result = simulate(case, config)
+    result = simulate(case, config, plant)
     case_plant = plant.with_(reaction_time=case.params["reaction_time"])
     return {**case.params, **judge(result.log.ticks, case_plant, iso, config.dt)}
 
