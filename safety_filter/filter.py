@@ -48,7 +48,7 @@ HARD_ROW_TOLERANCE = 1e-6
 #: A shaped command may exceed the braking bound by this much [m/s] (floating point).
 MONITOR_TOLERANCE = 1e-9
 #: Bisection steps when scaling the translational target down to pass the monitor.
-SCALE_STEPS = 8
+SCALE_STEPS = 6
 
 
 class FilterStatus(str, enum.Enum):
@@ -212,8 +212,9 @@ class SafetyFilter:
     def _failure(self, problem: QPProblem, result: SolveResult) -> str:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
-        violation = problem.max_violation(result.x, problem.hard_rows)
-        bounds = max(float(np.max(problem.lb - result.x)), float(np.max(result.x - problem.ub)))
+        x = result.x
+        violation = float(np.max((problem.G @ x - problem.h)[problem.hard_rows], initial=0.0))
+        bounds = max(float(np.max(problem.lb - x)), float(np.max(x - problem.ub)))
         if violation > HARD_ROW_TOLERANCE or bounds > HARD_ROW_TOLERANCE:
             return (
                 f"solver {result.solver}: hard constraint violated by {max(violation, bounds):.2e}"
@@ -333,25 +334,39 @@ def _validate(nominal, robot, people, t, last_t, profile: RobotProfile) -> str:
             return f"t: time must increase (got {t} after {last_t})"
     if not isinstance(people, (list, tuple)):
         return f"people: expected a list of Person, got {type(people).__name__}"
-    ids = set()
+    finite = math.isfinite
+    ids: set = set()
     for index, person in enumerate(people):
         if not isinstance(person, Person):
             return f"people[{index}]: expected a Person, got {type(person).__name__}"
-        if not isinstance(person.id, (int, str)) or isinstance(person.id, bool):
-            return f"people[{index}]: invalid id {person.id!r}"
-        if person.id in ids:
-            return f"people[{index}]: duplicate id {person.id!r}"
-        ids.add(person.id)
-        if not (_finite_pair(person.position) and _finite_pair(person.velocity)):
-            return f"people[{index}] (id {person.id!r}): position/velocity missing or not finite"
-        for name in ("heading", "radius"):
-            value = getattr(person, name)
-            if value is not None and not _finite_number(value):
-                return f"people[{index}] (id {person.id!r}): {name} not finite"
-        if person.radius is not None and person.radius < 0:
-            return f"people[{index}] (id {person.id!r}): negative radius"
-        if not isinstance(person.engaged, bool):
-            return f"people[{index}] (id {person.id!r}): engaged must be a bool"
+        pid = person.id
+        if pid.__class__ not in (int, str):  # bool (a subclass of int) is not an id
+            return f"people[{index}]: invalid id {pid!r}"
+        if pid in ids:
+            return f"people[{index}]: duplicate id {pid!r}"
+        ids.add(pid)
+        position, velocity = person.position, person.velocity
+        try:
+            usable = (
+                type(position) is tuple
+                and type(velocity) is tuple
+                and len(position) == 2
+                and len(velocity) == 2
+                and finite(position[0])
+                and finite(position[1])
+                and finite(velocity[0])
+                and finite(velocity[1])
+                and (person.heading is None or finite(person.heading))
+                and (person.radius is None or (finite(person.radius) and person.radius >= 0))
+                and person.engaged.__class__ is bool
+            )
+        except TypeError:  # a non-numeric value where a number belongs
+            usable = False
+        if not usable:
+            return (
+                f"people[{index}] (id {pid!r}): position/velocity missing or not finite, or a "
+                "malformed heading/radius/engaged"
+            )
     return ""
 
 
