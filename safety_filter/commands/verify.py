@@ -36,7 +36,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "verify",
         help="verify stop distances against ISO 13855 / ISO/TS 15066 (exit 1 on a violation)",
-        description=__doc__.split("\n\n")[1],
+        description=(
+            "Analytic check and closed-loop sweep of the filter's stop distances against ISO/TS "
+            "15066 or ISO 13855. Writes results.csv, summary.json and report.md (with plots) to "
+            "--out. Exit 0: every case passes; 1: a case violates (or failed to evaluate); 2: "
+            "usage or input error. ISO terms (intrusion distance, uncertainties, detection) and "
+            "the real robot go in a [verify] / [verify.plant] table of --config."
+        ),
     )
     parser.add_argument("--config", type=Path, help="filter settings TOML, optional [verify] table")
     parser.add_argument("--robot", choices=sorted(PROFILES), help="robot profile (default: both)")
@@ -82,8 +88,9 @@ def run(args: argparse.Namespace) -> int:
     if args.cases is not None:
         sweep = SweepSettings(**{**sweep.__dict__, "closed_loop": args.cases})
     workers = args.workers or os.cpu_count() or 1
+    options = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
     extra = {
-        "command": "safety-filter verify " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "",
+        "options": {k: v for k, v in options.items() if k not in ("func", "command")},
         "workers": 0 if args.scheduler else workers,
         "scheduler": args.scheduler,
         "closed_loop_cases_per_robot": sweep.closed_loop,
@@ -109,9 +116,9 @@ def run(args: argparse.Namespace) -> int:
         verdict = "PASS" if result.passed else "FAIL"
         print(
             f"{verdict}: {counts['passed']} of {counts['cases']} cases pass, {counts['failed']} "
-            f"violate ({iso.standard}); report {summary['files']['report']}",
-            file=sys.stderr,
+            f"violate, {counts['not_applicable']} not applicable ({iso.standard}); "
+            f"report {summary['files']['report']}"
         )
         for case in summary["worst_cases"][:3]:
-            print(f"  worst: {case['case_id']} margin {case.get('margin')}", file=sys.stderr)
+            print(f"  worst margin {case.get('margin', float('nan')):+.3f} m: {case['case_id']}")
     return 0 if result.passed else 1

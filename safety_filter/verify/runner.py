@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from multiprocessing import get_context
 from typing import IO, Any
 
-from ..exceptions import MissingDependencyError
+from ..exceptions import ConfigError, MissingDependencyError
 from .cases import Case
 
 Row = dict[str, Any]
@@ -121,7 +121,13 @@ def _dask(
     except ImportError as err:
         raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
     owns_client = not isinstance(scheduler, Client)
-    client = Client(scheduler, timeout="10s") if owns_client else scheduler
+    if owns_client:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise ConfigError(f"--scheduler {scheduler}: cannot connect: {err}") from err
+    else:
+        client = scheduler
     try:
         shared = client.scatter(context, broadcast=True)
         futures = [client.submit(evaluate, task, shared, pure=False) for task in tasks]
