@@ -7,6 +7,7 @@
   engaged person, else at its closest approach. Right: robot speed against the distance to the
   engaged person over the zone bands (Fig. 9); without an engaged person, speed and distance
   to the nearest person over time, on the zone the robot is in.
+- :func:`plot_progression`: the paper's Fig. 9 itself, three top-down moments of an approach.
 - :func:`animate_run`: the top-down view over time, as a GIF (pillow) or MP4 (ffmpeg).
 - :func:`plot_speed_field`: contours of the speed-limit field around one (moving) person.
 
@@ -342,6 +343,48 @@ def _view(
     return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
 
 
+def progression_ticks(log: RunLog) -> tuple[int, int, int]:
+    """Ticks of the paper's Fig. 9 stages for the engaged person (else the nearest person):
+    (a) the last tick in the public zone (full speed), (b) halfway between (a) and (c) in time,
+    (c) the robot's stop (else its closest approach)."""
+    stop = _snapshot_tick(log)
+    zone = _innermost_zone(log)
+    public = np.nonzero(zone[: stop + 1] == len(ZONE_NAMES) - 1)[0]
+    first = int(public[-1]) if len(public) else 0
+    return first, (first + stop) // 2, stop
+
+
+def plot_progression(log: RunLog, path: str | Path | None = None) -> Any:
+    """The paper's Fig. 9: three top-down moments of the approach, (a) outside the comfort zones
+    at full speed, (b) slowing inside them, (c) at the stop. Saved to ``path`` if given."""
+    if not log.ticks:
+        raise InvalidInputError("log", "the run log has no ticks")
+    fig, axes = _new_figure((14.0, 4.0), panels=3)
+    view = _view(log)
+    tracks = log.people_tracks()
+    speed = np.hypot(*log.robot_velocity.T)
+    zone = _innermost_zone(log)
+    for ax, k, label in zip(axes, progression_ticks(log), "abc", strict=True):
+        _top_down_static(ax, log, view)
+        _top_down_moment(ax, log, k, last=k, view=view, tracks=tracks)
+        name = ZONE_NAMES[int(zone[k])].replace("_", " ")
+        ax.set_title(
+            f"({label}) t = {log.t[k]:.1f} s, {speed[k]:.2f} m/s, {name} zone", fontsize=10
+        )
+    handles, _ = axes[0].get_legend_handles_labels()
+    fig.legend(
+        handles=handles + _zone_legend(axes[0]),
+        loc="outside lower center",
+        ncol=10,
+        fontsize=7,
+        frameon=False,
+    )
+    fig.suptitle(f"{_title(log)}: dynamic zone progression (cf. paper Fig. 9)")
+    if path is not None:
+        fig.savefig(path, dpi=100)
+    return fig
+
+
 def plot_run(log: RunLog, path: str | Path | None = None, *, title: str | None = None) -> Any:
     """The run figure (see the module docstring); saved to ``path`` (.png, .pdf, .svg) if given.
 
@@ -573,6 +616,7 @@ def plot_speed_field(
 __all__ = [
     "ZONE_COLOURS",
     "animate_run",
+    "plot_progression",
     "plot_run",
     "plot_speed_field",
     "zone_bounds_towards",

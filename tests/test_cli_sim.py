@@ -103,7 +103,8 @@ def test_demo_writes_figure_and_animation(capsys, tmp_path):
     out_dir = tmp_path / "demo"
     code, out, _ = run_cli(capsys, "demo", "--out", str(out_dir))
     assert code == 0
-    for name in ("approach-walking.png", "approach-walking.gif", "approach-walking.jsonl"):
+    names = ("approach-walking.png", "approach-walking-progression.png", "approach-walking.gif")
+    for name in (*names, "approach-walking.jsonl"):
         assert (out_dir / name).stat().st_size > 10_000
     assert "physical-interaction zone" in out
     assert "minimum separation" in out and "filter tick" in out

@@ -46,6 +46,16 @@ def test_plot_run_writes_png(tmp_path):
         assert len(fig.axes) in (2, 3)  # top-down, profile (+ twin distance axis over time)
 
 
+def test_progression_png(tmp_path):
+    log = approach_log()
+    a, b, c = viz.progression_ticks(log)
+    assert a < b < c
+    speed = [log.ticks[k]["robot"]["vx"] for k in (a, b, c)]
+    assert speed[0] == pytest.approx(1.0) and speed[2] == pytest.approx(0.0, abs=1e-9)
+    viz.plot_progression(log, tmp_path / "progression.png")
+    assert (tmp_path / "progression.png").stat().st_size > 20_000
+
+
 def test_animation_gif(tmp_path):
     path = viz.animate_run(crossing_log(), tmp_path / "run.gif", max_frames=6)
     assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")

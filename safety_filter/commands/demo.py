@@ -40,10 +40,12 @@ def run(args: argparse.Namespace) -> int:
         result = run_scenario(SCENARIO, robot=args.robot, log_path=out / f"{SCENARIO}.jsonl")
         figure = out / f"{SCENARIO}.png"
         viz.plot_run(result.log, figure, title=f"{SCENARIO} ({args.robot}): paper scenario 2")
+        progression = out / f"{SCENARIO}-progression.png"
+        viz.plot_progression(result.log, progression)
         (out / f"{SCENARIO}-metrics.json").write_text(result.metrics.to_json(indent=2) + "\n")
-        written = [figure, out / f"{SCENARIO}-metrics.json", out / f"{SCENARIO}.jsonl"]
+        written = [figure, progression, out / f"{SCENARIO}-metrics.json", out / f"{SCENARIO}.jsonl"]
         if not args.no_animation:
-            written.insert(1, viz.animate_run(result.log, out / f"{SCENARIO}.gif"))
+            written.insert(2, viz.animate_run(result.log, out / f"{SCENARIO}.gif"))
     except OSError as err:
         print(f"safety-filter demo: error: {err}", file=sys.stderr)
         return 2
