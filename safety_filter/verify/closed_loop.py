@@ -10,15 +10,16 @@ first comes within the filter's own budgeted distance for the cruise speed, the 
 and the angle (:func:`~.analytic.filter_budget`) plus ``appear_extra`` [m]: the last moment the
 filter promises to cope with, which puts its braking, its reaction-time assumption and its human
 term to the test (the speed-limit field cannot slow the robot for someone it has not seen). The
-robot perceives
-the person through the simulator's perception with the case's noise and dropout and a latency of
-the case's reaction time minus one control period (the loop's sampling adds up to one period, so
-the robot starts reacting at most ``reaction_time`` after a movement).
+robot perceives the person through the simulator's perception with the case's noise and dropout
+and a latency of the case's reaction time minus one control period (the loop's sampling adds up
+to one period, so the robot starts reacting at most ``reaction_time`` after a movement). It
+drives on the real robot's base (:func:`real_base`), whatever limits the configuration claims.
+People do not react to the robot: some walk into or through it.
 
-Judged on the true states, every tick, for every person: with d the separation (sensor origin to
-centroid) and c the robot's velocity component towards the person, a tick with c > ``MOVING``
-must keep d >= the standard's requirement for c and the person's closing speed, with the
-case's reaction time, plus ``robot_size``. A robot standing still or moving away is never in
+Judged on the true states, every tick, for every person (:func:`judge`): with d the separation
+(sensor origin to centroid) and c the robot's velocity component towards the person, a tick with
+c > ``MOVING`` must keep d >= the standard's requirement for c, the robot's acceleration and the
+person's closing speed, plus ``robot_size``. A robot standing still or moving away is never in
 violation (speed and separation monitoring requires the robot to stop, not the person).
 """
 
