@@ -133,3 +133,14 @@ def test_shared_files_read_with_plausible_speeds(name):
     assert 0.3 < float(np.median(speeds)) < 1.6  # README: median walking speed 0.5 to 1.3 m/s
     people = tracks.people(tracks.start + 30.0)
     assert all(math.isfinite(p.position[0]) for p in people)
+
+
+def test_replay_window_finds_the_busiest_stretch():
+    from safety_filter.sim.scenarios import replay_window
+    from safety_filter.sim.trajectories import build_tracks
+
+    rows = [(0, t, 0.0, 0.0, 0, 0, math.nan) for t in (0.0, 100.0)]  # one person throughout
+    for pid in range(1, 6):  # five more between 40 s and 60 s
+        rows += [(pid, t, float(pid), 0.0, 0, 0, math.nan) for t in (40.0, 60.0)]
+    start = replay_window(build_tracks(rows), 20.0)
+    assert start == 40.0

@@ -200,14 +200,15 @@ def _group(ctx: ScenarioContext) -> ScenarioSetup:
 
 
 def replay_window(tracks: Tracks, duration: float, *, step: float = 1.0) -> float:
-    """Start time [s] of the ``duration`` [s] window with the most people on average."""
-    starts = np.arange(tracks.start, max(tracks.start, tracks.end - duration) + 1e-9, step)
-    best, best_count = float(starts[0]), -1.0
-    for start in starts:
-        count = np.mean([tracks.count(t) for t in np.arange(start, start + duration, 2.0)])
-        if count > best_count:
-            best, best_count = float(start), float(count)
-    return best
+    """Start time [s] of the ``duration`` [s] window with the most people on average (the
+    count sampled every ``step`` [s]; the earliest such window)."""
+    starts = np.array([track.start for track in tracks.tracks])
+    ends = np.array([track.end for track in tracks.tracks])
+    grid = np.arange(tracks.start, tracks.end + step / 2, step)
+    present = np.sum((starts <= grid[:, None]) & (grid[:, None] <= ends), axis=1)
+    width = max(1, min(len(grid), round(duration / step)))
+    mean = np.convolve(present, np.ones(width) / width, mode="valid")
+    return float(grid[int(np.argmax(mean))])
 
 
 def _crowd_replay(ctx: ScenarioContext) -> ScenarioSetup:
