@@ -72,6 +72,8 @@ def test_simulate_reports_progress_on_stderr(capsys):
         ),
         (["simulate", "--scenario", "crossing", "--dropout", "1.5"], "dropout"),
         (["plot-field", "--speed", "-1"], "--speed"),
+        (["simulate", "--scenario", "crossing", "--people-file", "x.txt"], "scenario only"),
+        (["simulate", "--scenario", "crossing", "--duration", "-3"], "duration"),
     ],
 )
 def test_errors_are_one_line_without_traceback(capsys, argv, needle):

@@ -110,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"unknown scenario {args.scenario!r}; expected one of {', '.join(SCENARIOS)}"
         )
+    if args.people_file is not None and args.scenario != "crowd-replay":
+        raise ConfigError("--people-file applies to the crowd-replay scenario only")
     perception = None
     if args.latency is not None or args.noise or args.velocity_noise or args.dropout:
         from ..config import FilterConfig
