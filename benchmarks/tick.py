@@ -120,9 +120,9 @@ def main(argv: list[str] | None = None) -> int:
             for people in args.people:
                 row = run_case(robot, solver, people, args.samples, args.warmup)
                 cells = f"{robot:<11} {solver:<20} {people:>6} {row['median']:>10.1f}"
-                print(
-                    f"{cells} {row['p99']:>9.1f} {row['max']:>9.1f}  {row['statuses']}", flush=True
-                )
+                cells += f" {row['p99']:>9.1f} {row['max']:>9.1f} {row['cpu_median']:>8.1f}"
+                cells += f" {row['cpu_p99']:>8.1f} {row['build']:>7.1f} {row['solve']:>7.1f}"
+                print(f"{cells}  {row['statuses']}", flush=True)
     return 0
 
 

@@ -141,8 +141,17 @@ class SafetyFilter:
         self._last_t = None if t is None else float(t)
         try:
             return self._tick(nominal, robot, people, start)
-        except (ArithmeticError, ValueError, IndexError, SafetyFilterError, RuntimeError) as err:
-            # A fault inside the tick (backend, numerics): flag it, log it, stop.
+        except (
+            ArithmeticError,
+            AttributeError,
+            IndexError,
+            KeyError,
+            RuntimeError,
+            SafetyFilterError,
+            TypeError,
+            ValueError,
+        ) as err:
+            # A fault inside the tick (backend, numerics, a bug): flag it, log it, stop.
             logger.exception("safety filter tick failed")
             return self._emergency(FilterStatus.STOP, f"internal error: {err!r}", start, {})
 
