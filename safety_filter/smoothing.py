@@ -33,11 +33,13 @@ class Proposal:
     Attributes:
         velocity: (nu,) command [m/s, rad/s]. acceleration: (nu,) [m/s^2, rad/s^2].
         ok: ruckig planned it (False: an acceleration-limited step was used instead).
+        strong: planned at the emergency limits (the emergency stop, or the way out of it).
     """
 
     velocity: NDArray[np.float64]
     acceleration: NDArray[np.float64]
     ok: bool = True
+    strong: bool = False
 
 
 class CommandSmoother:
@@ -52,9 +54,15 @@ class CommandSmoother:
         self._emergency = self._input(
             profile.emergency_deceleration, profile.emergency_jerk, emergency=True
         )
+        self._recover = self._input(
+            profile.emergency_deceleration, profile.emergency_jerk, emergency=False
+        )
         self._out = OutputParameter(nu)
+        self._normal_accel = np.asarray(profile.max_acceleration, dtype=float)
+        self._normal_jerk = np.asarray(profile.max_jerk, dtype=float)
         self.velocity = np.zeros(nu)
         self.acceleration = np.zeros(nu)
+        self._after_stop = False
 
     def _input(self, accel, jerk, *, emergency: bool) -> InputParameter:
         nu = self.profile.nu
@@ -75,21 +83,38 @@ class CommandSmoother:
         """Start from ``velocity`` (default rest) with zero acceleration."""
         self.velocity = np.zeros(self.profile.nu) if velocity is None else np.array(velocity, float)
         self.acceleration = np.zeros(self.profile.nu)
+        self._after_stop = False
 
     def propose(self, target: NDArray[np.float64]) -> Proposal:
-        """The next command towards ``target`` (nu,) within the normal limits."""
-        return self._step(self._normal, np.asarray(target, float), self.profile.max_acceleration)
+        """The next command towards ``target`` (nu,) within the normal limits.
+
+        Right after an emergency stop the acceleration may exceed the normal limit, or be too
+        large for the normal jerk to bring it to zero before the target velocity is crossed
+        (a^2 / (2 j) beyond the remaining gap); until it is not, the step keeps the emergency
+        limits instead of cutting the acceleration (a jerk spike) or overshooting the target.
+        """
+        target = np.asarray(target, float)
+        if self._after_stop:
+            a = self.acceleration
+            gap = (target - self.velocity) * np.sign(a)
+            late = (a != 0.0) & (gap >= 0.0) & (a * a / (2 * self._normal_jerk) > gap - 1e-9)
+            if np.any(late | (np.abs(a) > self._normal_accel + 1e-9)):
+                step = self._step(self._recover, target, self.profile.emergency_deceleration)
+                return Proposal(step.velocity, step.acceleration, step.ok, strong=True)
+        return self._step(self._normal, target, self.profile.max_acceleration)
 
     def propose_stop(self) -> Proposal:
         """The next command of the jerk-limited emergency stop (towards zero)."""
-        return self._step(
+        step = self._step(
             self._emergency, np.zeros(self.profile.nu), self.profile.emergency_deceleration
         )
+        return Proposal(step.velocity, step.acceleration, step.ok, strong=True)
 
     def commit(self, proposal: Proposal) -> None:
         """Make ``proposal`` the executed command."""
         self.velocity = proposal.velocity.copy()
         self.acceleration = proposal.acceleration.copy()
+        self._after_stop = proposal.strong
 
     def _step(self, inp: InputParameter, target: NDArray[np.float64], accel_limit) -> Proposal:
         limit = np.asarray(accel_limit)

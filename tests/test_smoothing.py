@@ -54,3 +54,19 @@ def test_proposal_is_not_executed_until_committed():
     np.testing.assert_array_equal(smoother.velocity, proposal.velocity)
     smoother.reset()
     np.testing.assert_array_equal(smoother.velocity, 0.0)
+
+
+def test_leaving_an_emergency_stop_does_not_overshoot():
+    """Interrupting the emergency stop by a normal target of zero: the emergency limits carry
+    on until the normal jerk can take over, so the velocity never crosses zero."""
+    profile = RobotProfile.preset("scout_mini")
+    smoother = CommandSmoother(profile, DT)
+    for _ in range(40):
+        smoother.commit(smoother.propose(np.array([0.3, 0.0])))
+    for _ in range(5):
+        smoother.commit(smoother.propose_stop())
+    for _ in range(40):
+        proposal = smoother.propose(np.zeros(2))
+        smoother.commit(proposal)
+        assert proposal.velocity[0] >= -1e-9
+    np.testing.assert_allclose(smoother.velocity, 0.0, atol=1e-9)
