@@ -31,7 +31,7 @@ def test_iso15066_hand_worked_scout_mini():
     # T_s = 1.5/2.5 + 2.5/15 = 0.766667 s; S_s = 2.25/5 + 1.5*2.5/30 = 0.575 m
     # S_h = 1.6 (0.15 + 0.766667) = 1.466667; S_r = 1.5 * 0.15 = 0.225
     # S_p = 1.466667 + 0.225 + 0.575 + 0.85 = 3.116667 m
-    need = requirement(1.5, 1.6, SCOUT, IsoSettings())
+    need = requirement(1.5, 1.6, SCOUT, IsoSettings(approach="parallel"))
     assert need.terms["T_s"] == pytest.approx(0.766667, abs=1e-5)
     assert need.terms["S_s"] == pytest.approx(0.575, abs=1e-6)
     assert need.terms["S_h"] == pytest.approx(1.466667, abs=1e-5)
@@ -49,7 +49,7 @@ def test_iso15066_uncertainties_add():
 def test_iso13855_parallel_hand_worked():
     # Parallel approach, H = 0.3 m: C = 1200 - 0.4 * 300 = 1080 mm. Robot at rest: T = T_r.
     # S = 1.6 * 0.15 + 1.08 = 1.32 m; no robot travel.
-    iso = IsoSettings(standard="iso13855", detection_height=0.3)
+    iso = IsoSettings(standard="iso13855", approach="parallel", detection_height=0.3)
     need = requirement(0.0, 1.6, SCOUT, iso)
     assert need.total == pytest.approx(1.32)
     # Robot at 1.5 m/s: T = 0.15 + 0.766667 = 0.916667 s, S = 1.6 T + 1.08 = 2.546667 m,
@@ -62,7 +62,7 @@ def test_iso13855_parallel_hand_worked():
 @pytest.mark.parametrize("robot_speed", [0.0, 0.3, 1.0, 1.5])
 def test_iso13855_human_part_is_the_standard_at_its_own_speed(robot_speed):
     for iso in (
-        IsoSettings(standard="iso13855", detection_height=0.5),
+        IsoSettings(standard="iso13855", approach="parallel", detection_height=0.5),
         IsoSettings(standard="iso13855", approach="orthogonal", detection_capability=0.07),
         IsoSettings(standard="iso13855", approach="orthogonal", detection_capability=0.03),
     ):
@@ -121,7 +121,8 @@ def test_margin_hand_worked_scout_mini():
         "scout_mini",
         {"robot_speed": 1.5, "human_speed": 1.6, "approach_angle_deg": 0.0},
     )
-    row = evaluate_analytic(case, config, default_plant(config.profile), IsoSettings())
+    scanner = IsoSettings(approach="parallel")
+    row = evaluate_analytic(case, config, default_plant(config.profile), scanner)
     assert row["margin"] == pytest.approx(3.29 + _footprint(config) - 3.316667, abs=1e-5)
 
 
@@ -155,19 +156,26 @@ def test_default_filter_margin_is_body_radius_minus_intrusion(robot):
         assert min(r["margin"] for r in applicable) == pytest.approx(slack, abs=1e-5)
 
 
-def test_default_intrusion_fails_paper_body_radius():
-    """ISO 13855's least intrusion distance for body detection (850 mm) exceeds the paper's
+def test_leg_scanner_intrusion_fails_paper_body_radius():
+    """ISO 13855's least intrusion distance for a parallel approach (850 mm) exceeds the paper's
     r_p = 0.45 m: a standing person is 0.4 m short whatever the robot does."""
+    scanner = IsoSettings(approach="parallel")
     config = FilterConfig(robot="scout_mini")
     case = Case(
         "analytic",
         "scout_mini",
         {"robot_speed": 0.0, "human_speed": 0.0, "approach_angle_deg": 0.0},
     )
-    row = evaluate_analytic(case, config, default_plant(config.profile), IsoSettings())
-    assert IsoSettings().intrusion_distance() == pytest.approx(0.85)
+    row = evaluate_analytic(case, config, default_plant(config.profile), scanner)
+    assert scanner.intrusion_distance() == pytest.approx(0.85)
     assert row["margin"] == pytest.approx(0.45 + _footprint(config) - 0.85, abs=1e-6)
     assert not row["passed"]
+
+
+def test_default_declares_a_person_tracker():
+    """The default sensor is a 3-D person tracker: C is the paper's body radius."""
+    assert IsoSettings().approach == "tracker"
+    assert IsoSettings().intrusion_distance() == pytest.approx(0.45)
 
 
 def test_short_stopping_time_is_caught():

@@ -155,12 +155,14 @@ def test_cli_exit_codes_json_and_report(tmp_path, capsys):
     for name in ("margin_vs_speed.png", "heatmap.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
 
-    # The default declared intrusion distance (ISO 13855 body detection, 0.85 m) fails.
+    # A leg-height area scanner (ISO 13855 parallel approach, C = 0.85 m) fails r_p = 0.45 m.
+    scanner = tmp_path / "scanner.toml"
+    scanner.write_text('robot = "go1"\n[verify]\napproach = "parallel"\n', encoding="utf-8")
     code = main(
         [
             "verify",
-            "--robot",
-            "go1",
+            "--config",
+            str(scanner),
             "--quick",
             "--cases",
             "0",

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass, replace
 
 from ..exceptions import InvalidInputError
-from ..iso import intrusion_distance, iso15066_separation
+from ..iso import iso15066_separation
 from ..stopping import stop_trajectory, stopping_distance
 from .settings import IsoSettings, Plant
 
@@ -127,13 +127,10 @@ def iso13855_requirement(
     v_h = max(human_speed, 0.0)
     t_s = stop_time(speed, plant, accel)
     big_t = plant.reaction_time + t_s
-    if iso.approach == "parallel":
-        c = intrusion_distance(height=iso.detection_height)
-        s_human = v_h * big_t + c
-    else:
-        c = intrusion_distance(detection_capability=iso.detection_capability)
-        floor = _FLOOR_CLOSE if close else _FLOOR_FAR
-        s_human = max(v_h * big_t + c, floor)
+    c = iso.intrusion_distance()
+    s_human = v_h * big_t + c
+    if iso.approach == "orthogonal":
+        s_human = max(s_human, _FLOOR_CLOSE if close else _FLOOR_FAR)
     s_r = speed * plant.reaction_time
     s_s = stop_distance(speed, plant, accel)
     total = s_human + s_r + s_s + iso.human_uncertainty + iso.robot_uncertainty

@@ -17,7 +17,11 @@ from typing import Any
 from ..exceptions import ConfigError
 from ..iso import intrusion_distance
 
-APPROACHES: tuple[str, ...] = ("parallel", "orthogonal")
+APPROACHES: tuple[str, ...] = ("tracker", "parallel", "orthogonal")
+
+#: Intrusion distance C [m] of a 3-D person tracker that measures the body centroid: the
+#: paper's Eq. 1 maps ISO 13855's C to the body radius r_p = 0.45 m (MODEL.md section 5).
+TRACKER_INTRUSION: float = 0.45
 
 
 def _check_nonnegative(owner: str, obj: Any, names: tuple[str, ...]) -> None:
@@ -43,15 +47,20 @@ class IsoSettings:
 
     Attributes:
         standard: "iso13855" or "iso15066".
-        approach: ISO 13855 approach, "parallel" (area scanner, mobile robots) or "orthogonal".
-        detection_height: H of a parallel detection plane above the floor [m] (0..1). The
-            default 1.0 gives the least intrusion distance ISO 13855 allows for a parallel
-            approach, C = 850 mm (a tracker that sees the whole body).
+        approach: how people are detected. "tracker" (default): a 3-D person tracker measuring
+            the body centroid, C = :data:`TRACKER_INTRUSION` (the paper's reading); ISO 13855's
+            "parallel" (a detection plane parallel to the floor, e.g. a leg-height area
+            scanner: C = 1200 - 0.4 H mm, at least 850 mm, which the paper's r_p = 0.45 m does
+            not cover - raise r_p to C to deploy with one) or "orthogonal" (a protective field
+            with detection capability d).
+        detection_height: H of a parallel detection plane above the floor [m] (0..1). 1.0
+            gives the least intrusion distance ISO 13855 allows for a parallel approach,
+            C = 850 mm.
         detection_capability: d of an orthogonal protective field [m] (0..0.070): C = 8 (d - 14)
             mm up to 40 mm (hand detection), 850 mm above (body detection).
         intrusion: ISO/TS 15066 intrusion distance C [m], measured from the person's tracked
-            position (how far a body part may reach beyond it); None takes ISO 13855's C of
-            the declared approach (ISO/TS 15066 refers to ISO 13855 for it).
+            position (how far a body part may reach beyond it); None takes the C of the
+            declared approach (ISO/TS 15066 refers to ISO 13855 for it).
         human_uncertainty: Z_d, position uncertainty of the person (sensor) [m].
         robot_uncertainty: Z_r, position uncertainty of the robot [m].
         human_speed_max: declared largest human speed [m/s] (ISO walking speed 1.6).
@@ -61,7 +70,7 @@ class IsoSettings:
     """
 
     standard: str = "iso15066"
-    approach: str = "parallel"
+    approach: str = "tracker"
     detection_height: float = 1.0
     detection_capability: float = 0.07
     intrusion: float | None = None
@@ -94,15 +103,18 @@ class IsoSettings:
             _check_nonnegative("verify", self, ("intrusion",))
         if self.close_speed < self.human_speed_max:
             raise ConfigError("verify.close_speed: must be >= human_speed_max")
-        try:
-            self.intrusion_distance()
+        try:  # both sensor descriptions are checked, whichever approach is declared
+            intrusion_distance(height=self.detection_height)
+            intrusion_distance(detection_capability=self.detection_capability)
         except ValueError as err:
             raise ConfigError(f"verify: {err}") from err
 
     def intrusion_distance(self) -> float:
-        """C [m]: the declared ISO/TS 15066 value, else ISO 13855's for the declared approach."""
+        """C [m]: the declared value, else the declared approach's (see the class docstring)."""
         if self.intrusion is not None:
             return float(self.intrusion)
+        if self.approach == "tracker":
+            return TRACKER_INTRUSION
         if self.approach == "parallel":
             return intrusion_distance(height=self.detection_height)
         return intrusion_distance(detection_capability=self.detection_capability)
