@@ -4,7 +4,7 @@
 fixed-size arrays, nearest K first, linearised motion); :class:`QPBuilder` stacks the parts' rows
 into a :class:`~.qp_problem.QPProblem` whose shapes depend only on (profile, N, K).
 
-Cost (x = [U, speed slacks, comfort slacks], U the B block commands, L_b the block lengths):
+Cost (x = [U, speed slacks, comfort slack], U the B block commands, L_b the block lengths):
 
     sum_b L_b (u_b - u_nom)^T W (u_b - u_nom) + sum_{b>=1} (u_b - u_{b-1})^T S (u_b - u_{b-1})
       + sum (rho_slack * slack + w_q * slack^2)
@@ -43,7 +43,9 @@ from .qp_problem import QPProblem
 from .stopping import rotation_during_stop
 from .types import Person
 
-#: Rotation the braking rows can represent (their polygon needs dpsi < pi/2) [rad].
+#: Rotation the braking rows can represent (their polygon needs dpsi < pi/2) [rad]. Only a
+#: robot already turning faster than any near-people yaw rate exceeds it; the braking monitor
+#: (exact for any rotation) then decides on the shaped command.
 MAX_BRAKING_ROTATION = 1.4
 #: Far-away placeholder for empty person slots [m].
 _FAR = 1e3
