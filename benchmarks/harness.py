@@ -1,10 +1,12 @@
 """The timing loop: every case (a backend on a problem set), in tick order, checked on every solve.
 
-Protocol (BENCHMARKING.md): ``time.perf_counter_ns`` around the solver call only; the first
-``warmup`` solves of every chunk discarded; the garbage collector off while timing; the run split
-into rounds, each running every case once in a freshly shuffled order, so slow drifts of a
-shared machine spread over all backends; each sample written (and flushed) as soon as its chunk
-ends, so an interrupted run keeps what it measured.
+Protocol (BENCHMARKING.md): ``time.perf_counter_ns`` around the solver call only, and the
+thread's CPU time (``time.thread_time_ns``, which leaves out the time the process was preempted
+on a shared machine: wall time is what a control loop sees, CPU time what the solver costs);
+the first ``warmup`` solves of every chunk discarded; the garbage collector off while timing;
+the run split into rounds, each running every case once in a freshly shuffled order, so slow
+drifts of a shared machine spread over all backends; each sample written (and flushed) as soon
+as its chunk ends, so an interrupted run keeps what it measured.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ SAMPLE_FIELDS = (
     "tick",
     "round",
     "time_us",
+    "cpu_us",
     "found",
     "ok",
     "reason",
@@ -100,7 +103,7 @@ class SolveCase(Case):
         for problem in problems[:warmup]:
             backend.answer(backend.solve(backend.prepare(problem)), problem)
         rows: list[dict] = []
-        clock = time.perf_counter_ns
+        clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
         spent, cap_ns = 0, cap_s * 1e9
         for _ in range(passes):
             if spent > cap_ns:
@@ -110,16 +113,17 @@ class SolveCase(Case):
             self.setup_us.append((clock() - start) / 1e3)
             for tick, problem in enumerate(problems):
                 prepared = backend.prepare(problem)
-                start = clock()
+                cpu_start, start = cpu_clock(), clock()
                 raw = backend.solve(prepared)
-                elapsed = clock() - start
+                elapsed, cpu = clock() - start, cpu_clock() - cpu_start
                 spent += elapsed
-                rows.append(self._row(tick, round_index, elapsed, backend.answer(raw, problem)))
+                answer = backend.answer(raw, problem)
+                rows.append(self._row(tick, round_index, elapsed, cpu, answer))
                 if spent > cap_ns:
                     break
         return rows
 
-    def _row(self, tick: int, round_index: int, elapsed_ns: int, answer) -> dict:
+    def _row(self, tick: int, round_index: int, elapsed_ns: int, cpu_ns: int, answer) -> dict:
         problem_set, backend = self.problem_set, self.backend
         reference = problem_set.references[tick]
         verdict = check_solution(
@@ -141,6 +145,7 @@ class SolveCase(Case):
             "tick": tick,
             "round": round_index,
             "time_us": elapsed_ns / 1e3,
+            "cpu_us": cpu_ns / 1e3,
             "found": answer.found,
             "status": answer.status,
             "iterations": answer.iterations,

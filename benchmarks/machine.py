@@ -54,6 +54,13 @@ def pin(cores: list[int]) -> list[int]:
     return cores
 
 
+def affinity() -> list[int]:
+    """The CPUs this process may run on (all of them where the call does not exist)."""
+    if hasattr(os, "sched_getaffinity"):
+        return sorted(os.sched_getaffinity(0))
+    return list(range(os.cpu_count() or 1))
+
+
 def cpu_model() -> str:
     """The CPU model name from /proc/cpuinfo, else ``platform.processor()``."""
     try:
@@ -84,7 +91,7 @@ def describe() -> dict:
     return {
         "cpu": cpu_model(),
         "logical_cpus": os.cpu_count(),
-        "affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "affinity": affinity(),
         "platform": platform.platform(),
         "python": sys.version.split()[0],
         "packages": package_versions(),

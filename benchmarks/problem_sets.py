@@ -60,7 +60,8 @@ class ProblemSet:
     Attributes:
         name: file stem, e.g. "crowd-replay-20".
         scenario: the simulator scenario it came from.
-        people: the largest number of people given to the filter on a tick.
+        people: the set's number of people: the limit for crowd sets, else the largest number
+            given to the filter on a tick.
         robot: robot profile name.
         config_toml: the FilterConfig used for recording, as TOML text.
         nu: size of one command u_k (the leading ``nu`` variables of every QP are u_0).
@@ -68,6 +69,7 @@ class ProblemSet:
         ticks: every tick's inputs, in order.
         references: the exact optimum of each problem (filled by :meth:`solve_references`).
         invalid_ticks: ticks whose QP held NaN (or inf in P, q, G), left out of the set.
+        people_seen: the largest number of people the filter got on a tick.
     """
 
     name: str
@@ -80,6 +82,7 @@ class ProblemSet:
     ticks: list[TickInput]
     references: list[Reference] = field(default_factory=list)
     invalid_ticks: list[int] = field(default_factory=list)
+    people_seen: int = 0
 
     def save(self, folder: str | Path) -> None:
         """Write ``NAME.npz`` and ``NAME.json`` into ``folder`` (created if needed)."""
@@ -92,6 +95,7 @@ class ProblemSet:
             "people": self.people,
             "robot": self.robot,
             "nu": self.nu,
+            "people_seen": self.people_seen,
             "config_toml": self.config_toml,
             "ticks": [tick.to_dict() for tick in self.ticks],
         }
@@ -111,6 +115,7 @@ class ProblemSet:
             nu=int(description["nu"]),
             problems=load_problems(folder / f"{name}.npz"),
             ticks=[TickInput.from_dict(tick) for tick in description["ticks"]],
+            people_seen=int(description.get("people_seen", 0)),
         )
 
     def drop_invalid(self) -> list[int]:
@@ -141,6 +146,7 @@ class ProblemSet:
             "name": self.name,
             "scenario": self.scenario,
             "people": self.people,
+            "people_seen": self.people_seen,
             "robot": self.robot,
             "qps": len(self.problems),
             "ticks": len(self.ticks),

@@ -11,8 +11,8 @@ filter that keeps, tick by tick, the inputs ``step`` received and the QP it solv
 - 5, 20 and 50 people: ``crowd-replay`` of the dense ETH/UCY ``students001`` scene, the filter
   given the 5, 20 or 50 people nearest to the robot each tick (``max_people`` = max(20, that
   number), so the 50-people QP really has 50 person slots). Without the shared data the
-  simulator's bundled synthetic crowd is used (it has fewer people: the set's ``people`` field
-  says how many the filter actually got).
+  simulator's bundled synthetic crowd is used (it has fewer people: ``people_seen`` says how
+  many the filter actually got).
 """
 
 from __future__ import annotations
@@ -122,7 +122,8 @@ def record_set(spec: SetSpec, robot: str, quick: bool, seed: int = 0) -> Problem
     return ProblemSet(
         name=spec.name,
         scenario=spec.scenario,
-        people=recorder.most_people,
+        people=spec.people or recorder.most_people,
+        people_seen=recorder.most_people,
         robot=robot,
         config_toml=config.to_toml(),
         nu=config.profile.nu,
@@ -144,7 +145,7 @@ def problem_sets(
             recorded.save(folder)
             print(
                 f"recorded {recorded.name}: {len(recorded.ticks)} ticks, "
-                f"{len(recorded.problems)} QPs, up to {recorded.people} people"
+                f"{len(recorded.problems)} QPs, up to {recorded.people_seen} people seen"
             )
     sets = [ProblemSet.load(folder, name) for name in names]
     for problem_set in sets:

@@ -32,6 +32,9 @@ SUMMARY_FIELDS = (
     "p99.9",
     "max",
     "deadline_miss",
+    "cpu_median",
+    "cpu_p99",
+    "cpu_max",
     "shifted_geomean",
     "setup_median",
     "max_hard_violation",
@@ -57,6 +60,9 @@ TICK_SUMMARY_FIELDS = (
     "p99.9",
     "max",
     "deadline_miss",
+    "cpu_median",
+    "cpu_p99",
+    "cpu_max",
     "build_median",
     "solve_median",
     "smoothing_median",
@@ -118,9 +124,9 @@ def solve_table(rows: Sequence[dict], budget_us: float) -> str:
             f"\n**{people} {'person' if people == 1 else 'people'}** ({group[0]['group']}; "
             "times in us)\n",
             "| backend | mode | solves | success | wrong | median | p90 | p99 | p99.9 | max "
-            f"| miss > {_us(budget_us)} | sh. geomean | max hard viol. | max u0 err. "
+            f"| miss > {_us(budget_us)} | p99 CPU | sh. geomean | max hard viol. | max u0 err. "
             "| main failure |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in group:
             lines.append(
@@ -128,7 +134,8 @@ def solve_table(rows: Sequence[dict], budget_us: float) -> str:
                 f"| {_percent(row['success_rate'])} "
                 f"| {row['wrong']} | {_us(row['median'])} | {_us(row['p90'])} "
                 f"| {_us(row['p99'])} | {_us(row['p99.9'])} | {_us(row['max'])} "
-                f"| {_percent(row['deadline_miss'])} | {_us(row['shifted_geomean'])} "
+                f"| {_percent(row['deadline_miss'])} | {_us(row['cpu_p99'])} "
+                f"| {_us(row['shifted_geomean'])} "
                 f"| {_sci(row['max_hard_violation'])} | {_sci(row['max_u0_error'])} "
                 f"| {_main_failure(row.get('failures') or {})} |"
             )
@@ -139,15 +146,15 @@ def tick_table(rows: Sequence[dict], budget_us: float) -> str:
     """Whole-tick table: SafetyFilter.step per backend and number of people."""
     lines = [
         "| backend | people | ticks | median | p90 | p99 | p99.9 | max "
-        f"| miss > {_us(budget_us)} | p99 vs target | build | solve | smoothing | stops |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| miss > {_us(budget_us)} | p99 vs target | p99 CPU | build | solve | rest | stops |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in sorted(rows, key=lambda r: (r["people"], _finite_or_inf(r["p99"]))):
         ratio = row["p99"] / budget_us if math.isfinite(row["p99"]) else float("nan")
         lines.append(
             f"| {row['backend']} | {row['people']} | {row['samples']} | {_us(row['median'])} "
             f"| {_us(row['p90'])} | {_us(row['p99'])} | {_us(row['p99.9'])} | {_us(row['max'])} "
-            f"| {_percent(row['deadline_miss'])} | {ratio:.2f}x "
+            f"| {_percent(row['deadline_miss'])} | {ratio:.2f}x | {_us(row['cpu_p99'])} "
             f"| {_us(row['build_median'])} | {_us(row['solve_median'])} "
             f"| {_us(row['smoothing_median'])} | {_percent(row['stop_rate'])} |"
         )
@@ -281,13 +288,15 @@ def markdown(results: dict) -> str:
         "",
         "## Problem sets (recorded in tick order through the real SafetyFilter)",
         "",
-        "| set | scenario | people | QPs | variables | rows (hard) | references | invalid QPs |",
-        "|---|---|---|---|---|---|---|---|",
+        "| set | scenario | people (most seen) | QPs | ticks | variables | rows (hard) "
+        "| references | invalid QPs |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for item in results["problem_sets"]:
         refs = ", ".join(f"{k} {v}" for k, v in item["references"].items())
         lines.append(
-            f"| {item['name']} | {item['scenario']} | {item['people']} | {item['qps']} "
+            f"| {item['name']} | {item['scenario']} | {item['people']} ({item['people_seen']}) "
+            f"| {item['qps']} | {item['ticks']} "
             f"| {item['variables']} | {item['rows']} ({item['hard_rows']}) | {refs} "
             f"| {item['invalid_qps']} |"
         )

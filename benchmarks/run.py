@@ -72,7 +72,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         nargs="+",
         default=["*"],
         metavar="PATTERN",
-        help="backend names or shell patterns, e.g. 'qpsolvers:*' native:daqp (default: all)",
+        help="backend names or shell patterns, e.g. 'qpsolvers:*' filter:daqp (default: all)",
     )
     parser.add_argument(
         "--out", type=Path, default=DEFAULT_OUT, help="output folder (benchmarks/results)"
@@ -167,16 +167,15 @@ def main(argv: list[str] | None = None) -> int:
     warmup = args.warmup if args.warmup is not None else (2 if args.quick else 20)
     cap_s = args.cap_s if args.cap_s is not None else (1.0 if args.quick else 30.0)
     cores = [int(c) for c in args.cores.split(",")] if args.cores else None
-    affinity = machine.pin(cores) if cores else sorted(machine.os.sched_getaffinity(0))
+    affinity = machine.pin(cores) if cores else machine.affinity()
     tol = Tolerances()
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-
     available = catalogue.backends(args.presets)
     every = [*available, *catalogue.tick_backends(), NLP_NAME]
     if args.list:
         print("\n".join(every))
         return 0
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
     chosen = select(every, args.solvers)
     if not chosen:
         print(f"no backend matches {args.solvers}; try --list", file=sys.stderr)

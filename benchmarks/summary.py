@@ -1,6 +1,8 @@
 """From timed samples to the figures of the results table, per backend and number of people.
 
-Time percentiles and the deadline-miss rate count every solve (a failed solve costs its time in
+Times are wall-clock (what a control loop sees); ``cpu_*`` figures are the thread's CPU time,
+which leaves out preemption by other processes on a shared machine. Time percentiles and the
+deadline-miss rate count every solve (a failed solve costs its time in
 a control loop too); the shifted geometric mean counts correct solves only; "success" means the
 answer passed every check of :mod:`checks`; "wrong" counts answers the solver reported as solved
 that failed a check (they count as failures).
@@ -20,6 +22,18 @@ def _max(values: Iterable[float]) -> float:
     return float(max(finite)) if finite else float("nan")
 
 
+def cpu_summary(rows: Sequence[dict]) -> dict[str, float]:
+    """Median, p99 and max of the thread CPU time [us] (preemption left out)."""
+    cpu = np.array([row["cpu_us"] for row in rows], dtype=float)
+    if cpu.size == 0:
+        return {"cpu_median": float("nan"), "cpu_p99": float("nan"), "cpu_max": float("nan")}
+    return {
+        "cpu_median": float(np.median(cpu)),
+        "cpu_p99": float(np.percentile(cpu, 99)),
+        "cpu_max": float(cpu.max()),
+    }
+
+
 def summarise(samples: Sequence[dict], budget_us: float, setup_us: Sequence[float] = ()) -> dict:
     """Figures over ``samples`` (rows of samples.csv, one backend): see the module docstring."""
     times = np.array([row["time_us"] for row in samples], dtype=float)
@@ -36,6 +50,7 @@ def summarise(samples: Sequence[dict], budget_us: float, setup_us: Sequence[floa
         "wrong": int(np.count_nonzero(found & ~ok)),
         "not_solved": int(np.count_nonzero(~found)),
         **time_summary(times, budget_us),
+        **cpu_summary(samples),
         "shifted_geomean": shifted_geometric_mean(times[ok]),
         "setup_median": float(np.median(setup_us)) if len(setup_us) else float("nan"),
         "max_hard_violation": _max(row["hard_violation"] for row in answered),
@@ -87,6 +102,7 @@ def summarise_ticks(rows: Sequence[dict], budget_us: float) -> dict:
         "samples": len(rows),
         "qp_ticks": len(with_qp),
         **time_summary(times, budget_us),
+        **cpu_summary(rows),
         "build_median": median("build_us"),
         "solve_median": median("solve_us"),
         "smoothing_median": median("rest_us"),

@@ -34,6 +34,7 @@ TICK_FIELDS = (
     "tick",
     "round",
     "time_us",
+    "cpu_us",
     "status",
     "solver_status",
     "build_us",
@@ -71,21 +72,21 @@ class TickCase(Case):
             safety_filter.step(nominal=tick.nominal, robot=tick.robot, people=tick.people, t=tick.t)
         rows: list[dict] = []
         errors = backend_errors()
-        clock = time.perf_counter_ns
+        clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
         spent, cap_ns = 0, cap_s * 1e9
         for _ in range(passes):
             if spent > cap_ns:
                 break
             safety_filter.reset()
             for index, tick in enumerate(ticks):
-                start = clock()
+                cpu_start, start = cpu_clock(), clock()
                 try:
                     result = safety_filter.step(
                         nominal=tick.nominal, robot=tick.robot, people=tick.people, t=tick.t
                     )
                 except errors as err:  # step must never raise: recorded, reported
                     result = err
-                elapsed = clock() - start
+                elapsed, cpu = clock() - start, cpu_clock() - cpu_start
                 spent += elapsed
                 row = {
                     "backend": f"tick:{self.solver}",
@@ -94,6 +95,7 @@ class TickCase(Case):
                     "tick": index,
                     "round": round_index,
                     "time_us": elapsed / 1e3,
+                    "cpu_us": cpu / 1e3,
                 }
                 if isinstance(result, BaseException):
                     row.update(status="raised", solver_status=f"raised {result!r}"[:80])
