@@ -7,7 +7,7 @@ settings, the simulator's perception and settling rules) run through a thin wrap
 filter that keeps, tick by tick, the inputs ``step`` received and the QP it solved
 (``SafetyFilter.last_problem``). The sets (:data:`SETS`):
 
-- 1 person: ``approach-standing``, ``approach-walking``, ``crossing``;
+- 1 person: ``approach-standing``, ``approach-walking``, ``crossing``, ``passing``;
 - 5, 20 and 50 people: ``crowd-replay`` of the dense ETH/UCY ``students001`` scene, the filter
   given the 5, 20 or 50 people nearest to the robot each tick (``max_people`` = max(20, that
   number), so the 50-people QP really has 50 person slots). Without the shared data the
@@ -57,6 +57,7 @@ SETS: tuple[SetSpec, ...] = (
     SetSpec("approach-standing", None, None, 12.0),
     SetSpec("approach-walking", None, None, 10.0),
     SetSpec("crossing", None, None, 9.0),
+    SetSpec("passing", None, None, 9.0),
     SetSpec("crowd-replay", 5, 20.0, 3.0),
     SetSpec("crowd-replay", 20, 20.0, 3.0),
     SetSpec("crowd-replay", 50, 20.0, 3.0),
