@@ -59,6 +59,9 @@ class FilterStatus(str, enum.Enum):
     STOP = "stop"  # emergency stop: solver failure, late, infeasible, monitor
     INVALID_INPUT = "invalid_input"  # emergency stop because the input was bad
 
+    def __str__(self) -> str:
+        return self.value
+
 
 @dataclass(frozen=True)
 class FilterResult:
