@@ -14,9 +14,7 @@ from __future__ import annotations
 import math
 import random
 import socket
-import threading
 import time
-from types import TracebackType
 
 from safety_filter.exceptions import ChecksumError, InvalidInputError, ProtocolError
 from safety_filter.types import Command
@@ -30,12 +28,13 @@ from .go1_protocol import (
     pack_high_state,
     parse_high_cmd,
 )
+from .simulated_robot import SimulatedRobot
 
 #: Receive timeout of the server loop; also the pose integration step while no packet arrives [s].
 _POLL = 0.005
 
 
-class SimulatedGo1:
+class SimulatedGo1(SimulatedRobot):
     """A Go1 on ``host:port`` (port 0 picks a free one; see :attr:`address`).
 
     Args:
@@ -70,9 +69,7 @@ class SimulatedGo1:
         self._corrupt_fraction = float(corrupt_fraction)
         self._random = random.Random(seed)
         self._battery = int(battery_percent)
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        super().__init__()
         self._socket: socket.socket | None = None
         self._pose = (0.0, 0.0, 0.0)
         self._velocity = (0.0, 0.0, 0.0)
@@ -85,12 +82,9 @@ class SimulatedGo1:
         self.replies_sent = 0
         self.replies_corrupted = 0
 
-    # -- lifecycle -----------------------------------------------------------------------------
+    # -- lifecycle (start, close, context manager: SimulatedRobot) -----------------------------
 
-    def start(self) -> SimulatedGo1:
-        """Bind the socket and start the server thread."""
-        if self._thread is not None:
-            raise RuntimeError("SimulatedGo1 already started")
+    def _open(self) -> None:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind(self._bind)
@@ -99,31 +93,11 @@ class SimulatedGo1:
             sock.close()
             raise
         self._socket = sock
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._serve, name="SimulatedGo1", daemon=True)
-        self._thread.start()
-        return self
 
-    def close(self) -> None:
-        """Stop the server thread and close the socket (idempotent)."""
-        thread, self._thread = self._thread, None
-        if thread is not None:
-            self._stop.set()
-            thread.join(2.0)
+    def _close_transport(self) -> None:
         if self._socket is not None:
             self._socket.close()
             self._socket = None
-
-    def __enter__(self) -> SimulatedGo1:
-        return self.start() if self._thread is None else self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- observation and fault injection ---------------------------------------------------------
 

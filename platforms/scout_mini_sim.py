@@ -13,9 +13,7 @@ firmware (only 0x151 frames are sent, V2 frames are ignored).
 from __future__ import annotations
 
 import math
-import threading
 import time
-from types import TracebackType
 
 from safety_filter.exceptions import ProtocolError
 from safety_filter.types import Command
@@ -40,6 +38,7 @@ from .scout_mini_protocol import (
     encode_status,
     load_python_can,
 )
+from .simulated_robot import SimulatedRobot
 
 #: The base stops when no 0x111 arrives for this long [s].
 COMMAND_TIMEOUT = 0.5
@@ -50,7 +49,7 @@ STATUS_PERIOD = 0.1
 V1_STATUS_ID = 0x151
 
 
-class SimulatedScoutMini:
+class SimulatedScoutMini(SimulatedRobot):
     """A Scout Mini on ``channel`` of ``interface``.
 
     Args:
@@ -74,9 +73,7 @@ class SimulatedScoutMini:
         self._battery = float(battery_voltage)
         self._track = float(track_width)
         self._v1 = bool(protocol_v1)
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        super().__init__()
         self._bus = None
         self._pose = (0.0, 0.0, 0.0)
         self._wheels = (0.0, 0.0)
@@ -92,40 +89,17 @@ class SimulatedScoutMini:
         self.bad_frames = 0
         self.error_frames = 0
 
-    # -- lifecycle -----------------------------------------------------------------------------
+    # -- lifecycle (start, close, context manager: SimulatedRobot) -----------------------------
 
-    def start(self) -> SimulatedScoutMini:
-        """Open the bus and start the robot's thread."""
-        if self._thread is not None:
-            raise RuntimeError("SimulatedScoutMini already started")
+    def _open(self) -> None:
         can = load_python_can()
         self._bus = can.Bus(channel=self._channel, interface=self._interface)
         self._message = can.Message
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._serve, name="SimulatedScoutMini", daemon=True)
-        self._thread.start()
-        return self
 
-    def close(self) -> None:
-        """Stop the thread and shut the bus down (idempotent)."""
-        thread, self._thread = self._thread, None
-        if thread is not None:
-            self._stop.set()
-            thread.join(2.0)
+    def _close_transport(self) -> None:
         if self._bus is not None:
             self._bus.shutdown()
             self._bus = None
-
-    def __enter__(self) -> SimulatedScoutMini:
-        return self.start() if self._thread is None else self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- observation and fault injection ---------------------------------------------------------
 
