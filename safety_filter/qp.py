@@ -122,15 +122,14 @@ def prepare_tick(
 
     # --- people: pack, pre-select the nearest K that may be inside their public zone --------
     count = len(people)
+    nan = math.nan
     table = np.array(
         [
             (
-                p.position[0],
-                p.position[1],
-                p.velocity[0],
-                p.velocity[1],
-                np.nan if p.heading is None else p.heading,
-                np.nan if p.radius is None else p.radius,
+                *p.position,
+                *p.velocity,
+                nan if p.heading is None else p.heading,
+                nan if p.radius is None else p.radius,
                 p.engaged,
             )
             for p in people
@@ -143,8 +142,8 @@ def prepare_tick(
     reach = max(profile.footprint_radius - params.robot_size, 0.0)
     human = np.hypot(table[:, 2], table[:, 3]) * (params.f_v * (params.t1 + params.t2))
     bound = (human + r_min + params.robot_size) * params.phi**4 + reach
-    candidates = np.flatnonzero(distance_all <= bound)
-    chosen = candidates[np.argsort(distance_all[candidates], kind="stable")][:K]
+    candidates = (distance_all <= bound).nonzero()[0]
+    chosen = candidates[distance_all[candidates].argsort(kind="stable")][:K]
     used = len(chosen)
     if used == 0:
         return None, []
@@ -201,7 +200,6 @@ def prepare_tick(
         linearization=linearization,
         positions=positions,
         jacobian=jacobian,
-        offset=positions - jacobian @ linearization.reshape(-1),
         normal_coeff=prediction.coeff.copy(),
         normal_offset=prediction.offset.copy(),
         check_times=check_times,
@@ -209,7 +207,6 @@ def prepare_tick(
         engaged=engaged,
         person_position=position,
         person_velocity=velocity,
-        predicted=position[:, None, :] + velocity[:, None, :] * check_times[None, :, None],
         distance=distance,
         bearing=prediction.bearing_now.copy(),
         d_safety=d_safety,
@@ -224,7 +221,7 @@ def prepare_tick(
         rotation=rotation,
         brake_accel=speeding_up(command, accel, profile),
     )
-    return data, [int(i) for i in chosen]
+    return data, chosen.tolist()
 
 
 class QPBuilder:
@@ -255,8 +252,14 @@ class QPBuilder:
         for part in self.parts:
             self.hard_rows[self.slices[part.name]] = part.hard
         self.pattern = np.vstack([part.pattern() for part in self.parts])
-        self.P, self._track = self._hessian()
+        self.P, track = self._hessian()
         self._bounds = static_bounds(self.layout, profile)
+        # q = [-2 L_b W u_nom per block, slack penalties]: the tick only rewrites the first part
+        self._q = np.zeros(self.layout.n)
+        self._q[self.layout.speed_slack] = weights.speed_cap
+        self._q[self.layout.comfort_slack] = weights.comfort
+        self._track_gradient = -2.0 * track  # (B*nu,) times the nominal command's axes
+        self._column_axis = np.tile(np.arange(profile.nu), self.layout.n_blocks)
 
     def _hessian(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         lay, w = self.layout, self.weights
@@ -287,12 +290,9 @@ class QPBuilder:
 
     def build(self, data: TickData) -> QPProblem:
         """This tick's QP (fresh arrays except P, which is shared and must not be modified)."""
-        lay, w = self.layout, self.weights
-        n_cmd = lay.n_commands
-        q = np.empty(lay.n)
-        q[:n_cmd] = -2.0 * self._track * np.tile(data.nominal, lay.n_blocks)
-        q[lay.speed_slack] = w.speed_cap
-        q[lay.comfort_slack] = w.comfort
+        lay = self.layout
+        q = self._q.copy()
+        q[: lay.n_commands] = self._track_gradient * data.nominal[self._column_axis]
         G = np.empty((self.m, lay.n))
         h = np.empty(self.m)
         for part in self.parts:

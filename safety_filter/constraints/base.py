@@ -112,14 +112,12 @@ class TickData:
         linearization: (B, nu) the block commands the model is linearised around.
         positions: (B, 2) predicted positions at the check steps (block ends) [m].
         jacobian: (B, 2, B*nu) d positions / d U there [s].
-        offset: (B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m].
         normal_coeff: (K, B, B*nu) n_ik^T J_k, n_ik the unit vector from person i's predicted
             position to the robot's predicted position at check k [s].
         normal_offset: (K, B) n_ik . (offset_k - q_ik) [m].
         check_times: (B,) time of each check step from now [s].
         active: (K,) slot holds a considered person. engaged: (K,) the interaction target.
         person_position: (K, 2) [m]. person_velocity: (K, 2) [m/s].
-        predicted: (K, B, 2) person positions at the check steps, constant velocity [m].
         distance: (K,) current distance from the robot's reference point [m].
         bearing: (K,) direction of the person in the body frame [rad].
         d_safety: (K,) direction-dependent safety distance towards the robot now [m] (Eq. 1).
@@ -134,6 +132,8 @@ class TickData:
         yaw_bound: the largest |yaw rate| u_0 may have [rad/s].
         rotation: heading change the braking rows allow for while stopping [rad].
         brake_accel: acceleration towards the people assumed at the start of a stop [m/s^2].
+
+    Derived on access (not needed to build the QP): :attr:`offset`, :attr:`predicted`.
     """
 
     profile: RobotProfile
@@ -146,7 +146,6 @@ class TickData:
     linearization: NDArray[np.float64]
     positions: NDArray[np.float64]
     jacobian: NDArray[np.float64]
-    offset: NDArray[np.float64]
     normal_coeff: NDArray[np.float64]
     normal_offset: NDArray[np.float64]
     check_times: NDArray[np.float64]
@@ -154,7 +153,6 @@ class TickData:
     engaged: NDArray[np.bool_]
     person_position: NDArray[np.float64]
     person_velocity: NDArray[np.float64]
-    predicted: NDArray[np.float64]
     distance: NDArray[np.float64]
     bearing: NDArray[np.float64]
     d_safety: NDArray[np.float64]
@@ -168,6 +166,17 @@ class TickData:
     yaw_bound: float
     rotation: float
     brake_accel: float
+
+    @cached_property
+    def offset(self) -> NDArray[np.float64]:
+        """(B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m]."""
+        return self.positions - self.jacobian @ self.linearization.reshape(-1)
+
+    @cached_property
+    def predicted(self) -> NDArray[np.float64]:
+        """(K, B, 2) person positions at the check steps, constant velocity [m]."""
+        times = self.check_times[None, :, None]
+        return self.person_position[:, None, :] + self.person_velocity[:, None, :] * times
 
 
 class ConstraintPart:

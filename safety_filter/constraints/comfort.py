@@ -47,8 +47,11 @@ class Comfort(ConstraintPart):
         radius = data.d_safety_pred * data.params.phi**2 + footprint
         radius = np.minimum(radius, data.distance[:, None])
         rhs = data.normal_offset - radius
-        keep = (data.active & ~data.engaged)[:, None]
-        block[:] = 0.0
-        block[:, :, :n_cmd] = np.where(keep[..., None], -data.normal_coeff, 0.0)
-        block[:, :, lay.comfort_slack.start] = np.where(keep, -1.0, 0.0)
-        h[:] = np.where(keep, rhs, FILLER).reshape(-1)
+        drop = ~(data.active & ~data.engaged)  # (K,) people without comfort rows
+        np.negative(data.normal_coeff, out=block[:, :, :n_cmd])
+        block[:, :, n_cmd:] = 0.0
+        block[:, :, lay.comfort_slack.start] = -1.0
+        block[drop] = 0.0
+        rows = h.reshape(lay.people, lay.n_blocks)
+        rows[:] = rhs
+        rows[drop] = FILLER

@@ -41,9 +41,12 @@ class Separation(ConstraintPart):
         coeff = data.normal_coeff  # (K, B, B*nu)
         rhs = data.normal_offset - data.required_pred
         horizon_time = lay.horizon * data.dt
-        reach = (data.profile.max_speed + np.hypot(*data.person_velocity.T)) * horizon_time
+        speed = np.hypot(data.person_velocity[:, 0], data.person_velocity[:, 1])
+        reach = (data.profile.max_speed + speed) * horizon_time
         keep = data.active & (data.margin > 0) & (data.margin < reach)
-        keep = keep[:, None] & (rhs >= 0.0)
-        G[:, :n_cmd] = np.where(keep[..., None], -coeff, 0.0).reshape(-1, n_cmd)
+        drop = ~(keep[:, None] & (rhs >= 0.0)).reshape(-1)
+        np.negative(coeff.reshape(-1, n_cmd), out=G[:, :n_cmd])
         G[:, n_cmd:] = 0.0
-        h[:] = np.where(keep, rhs, FILLER).reshape(-1)
+        G[drop] = 0.0
+        h[:] = rhs.reshape(-1)
+        h[drop] = FILLER

@@ -65,4 +65,4 @@ class SpeedCap(ConstraintPart):
         block[:, :, :n_cmd] -= grad_j[:, None, :]
         ubar = data.linearization.reshape(-1)
         rhs = self.shrink * data.field_value - grad_j @ ubar
-        h[:] = np.repeat(rhs, self.per_step)
+        h.reshape(lay.n_blocks, self.per_step)[:] = rhs[:, None]

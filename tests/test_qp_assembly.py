@@ -1,0 +1,127 @@
+"""The optimised QP assembly equals the straightforward one on recorded closed-loop ticks.
+
+The reference below is the previous implementation of the cost vector and of the separation,
+comfort and speed-cap rows (fresh arrays, ``np.where`` masks), kept here only as a slow
+reference; braking, speed-bound and acceleration rows are compared to their parts' own fill.
+The ticks come from a closed loop through a seeded crowd with an engaged person, a person with
+a body heading and radius, and people walking up to the robot, for both robots.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
+from safety_filter.constraints import FILLER, TickData
+from safety_filter.constraints.base import Layout
+from safety_filter.constraints.speed_cap import SpeedCap
+from safety_filter.qp import QPBuilder
+
+TICKS = 120
+
+
+def _crowd(tick: int, dt: float, rng_seed: int = 5) -> list[Person]:
+    rng = np.random.default_rng(rng_seed)
+    count = 12
+    start = rng.uniform([0.5, -3.0], [7.0, 3.0], size=(count, 2))
+    velocity = rng.uniform(-1.0, 1.0, size=(count, 2))
+    position = start + velocity * tick * dt
+    people = [Person(i, tuple(position[i]), tuple(velocity[i])) for i in range(count)]
+    people.append(Person("engaged", (4.0 - 0.01 * tick, 0.4), (0.0, 0.0), engaged=True))
+    people.append(Person("facing", (2.5, -1.0), (0.0, 0.0), heading=2.0, radius=0.35))
+    return people
+
+
+def _reference_q(builder: QPBuilder, data: TickData) -> np.ndarray:
+    lay, w = builder.layout, builder.weights
+    per_axis = (
+        [w.track_speed, w.track_turn]
+        if lay.nu == 2
+        else [w.track_speed, w.track_lateral, w.track_turn]
+    )
+    lengths = np.repeat(np.asarray(lay.blocks, dtype=float), lay.nu)
+    track = np.tile(per_axis, lay.n_blocks) * lengths
+    q = np.empty(lay.n)
+    q[: lay.n_commands] = -2.0 * track * np.tile(data.nominal, lay.n_blocks)
+    q[lay.speed_slack] = w.speed_cap
+    q[lay.comfort_slack] = w.comfort
+    return q
+
+
+def _reference_separation(lay: Layout, data: TickData, G, h) -> None:
+    n_cmd = lay.n_commands
+    rhs = data.normal_offset - data.required_pred
+    reach = (data.profile.max_speed + np.hypot(*data.person_velocity.T)) * lay.horizon * data.dt
+    keep = data.active & (data.margin > 0) & (data.margin < reach)
+    keep = keep[:, None] & (rhs >= 0.0)
+    G[:, :n_cmd] = np.where(keep[..., None], -data.normal_coeff, 0.0).reshape(-1, n_cmd)
+    G[:, n_cmd:] = 0.0
+    h[:] = np.where(keep, rhs, FILLER).reshape(-1)
+
+
+def _reference_comfort(lay: Layout, data: TickData, G, h) -> None:
+    block = np.zeros((lay.people, lay.n_blocks, lay.n))
+    footprint = data.required_pred - data.d_safety_pred
+    radius = np.minimum(data.d_safety_pred * data.params.phi**2 + footprint, data.distance[:, None])
+    keep = (data.active & ~data.engaged)[:, None]
+    block[:, :, : lay.n_commands] = np.where(keep[..., None], -data.normal_coeff, 0.0)
+    block[:, :, lay.comfort_slack.start] = np.where(keep, -1.0, 0.0)
+    G[:] = block.reshape(-1, lay.n)
+    h[:] = np.where(keep, data.normal_offset - radius, FILLER).reshape(-1)
+
+
+def _reference_speed_cap(part: SpeedCap, data: TickData, G, h) -> None:
+    lay = part.layout
+    block = part._static.copy()
+    grad_j = part.shrink * data.field_jacobian
+    block[:, :, : lay.n_commands] -= grad_j[:, None, :]
+    G[:] = block.reshape(-1, lay.n)
+    h[:] = np.repeat(
+        part.shrink * data.field_value - grad_j @ data.linearization.reshape(-1),
+        2 if lay.nu == 2 else 8,
+    )
+
+
+REFERENCE = {
+    "separation": lambda part, data, G, h: _reference_separation(part.layout, data, G, h),
+    "comfort": lambda part, data, G, h: _reference_comfort(part.layout, data, G, h),
+    "speed_cap": _reference_speed_cap,
+}
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_assembly_equals_reference_on_recorded_ticks(robot):
+    filt = SafetyFilter(FilterConfig(robot=robot))
+    builder, dt = filt.builder, filt.config.dt
+    pose, command = np.zeros(3), Command.zero()
+    compared = engaged_ticks = dropped_rows = 0
+    for tick in range(TICKS):
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
+        state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
+        nominal = Command(0.9, 0.0, 0.4 * math.sin(0.1 * tick))
+        result = filt.step(nominal, state, _crowd(tick, dt), t=tick * dt)
+        command = result.command
+        pose += dt * np.array([world[0], world[1], command.wz])
+        record = result._record
+        problem, data = record.get("problem"), record.get("data")
+        if problem is None or data is None:
+            continue
+        compared += 1
+        engaged_ticks += bool(data.engaged.any())
+        np.testing.assert_array_equal(problem.q, _reference_q(builder, data))
+        for part in builder.parts:
+            rows = builder.slices[part.name]
+            G = np.full((part.rows(), builder.layout.n), np.nan)
+            h = np.full(part.rows(), np.nan)
+            REFERENCE.get(part.name, type(part).fill)(part, data, G, h)
+            np.testing.assert_array_equal(problem.G[rows], G, err_msg=part.name)
+            np.testing.assert_array_equal(problem.h[rows], h, err_msg=part.name)
+            if part.name == "separation":
+                dropped_rows += int(np.sum(h == FILLER))
+    assert compared > TICKS // 2
+    assert engaged_ticks > 0
+    assert dropped_rows > 0
