@@ -110,6 +110,8 @@ class SafetyFilter:
             self.stop_model = RubberSheet.load(cfg.personalization)
         self._lower = np.asarray(self.profile.min_velocity)
         self._upper = np.asarray(self.profile.max_velocity)
+        self._shift = _shifted_blocks(self.blocks)
+        self._translational = list(self.profile.translational_axes)
         self.reset()
 
     # --- public -------------------------------------------------------------------------------
@@ -166,7 +168,7 @@ class SafetyFilter:
         measured = self._axes((body[0], body[1], robot.yaw_rate))
         state = np.array([robot.position[0], robot.position[1], robot.yaw])
         record: dict = {"profile": profile, "people_in": people, "solver": self.backend.name}
-        target = np.clip(u_nom, self._lower, self._upper)
+        target = np.minimum(np.maximum(u_nom, self._lower), self._upper)
 
         data, chosen = prepare_tick(
             prediction=self.prediction,
@@ -188,9 +190,7 @@ class SafetyFilter:
         if data is None:
             self.last_problem, self.last_solution = None, None
             record.update(build_time=time.perf_counter() - start, solve_time=0.0)
-            status = (
-                FilterStatus.FREE if np.array_equal(target, u_nom) else FilterStatus.CONSTRAINED
-            )
+            status = FilterStatus.FREE if (target == u_nom).all() else FilterStatus.CONSTRAINED
             return self._shape(target, status, data, measured, start, record)
 
         problem = self.builder.build(data)
@@ -210,7 +210,7 @@ class SafetyFilter:
         record["x"] = x
         self.last_solution = x
         u0 = x[:nu]
-        free = np.max(np.abs(u0 - u_nom)) <= 1e-6
+        free = np.abs(u0 - u_nom).max() <= 1e-6
         if free:
             u0 = u_nom
         status = FilterStatus.FREE if free else FilterStatus.CONSTRAINED
@@ -225,12 +225,14 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
-        violation = float(np.max((problem.G @ x - problem.h)[problem.hard_rows], initial=0.0))
-        bounds = max(float(np.max(problem.lb - x)), float(np.max(x - problem.ub)))
-        if violation > HARD_ROW_TOLERANCE or bounds > HARD_ROW_TOLERANCE:
-            return (
-                f"solver {result.solver}: hard constraint violated by {max(violation, bounds):.2e}"
-            )
+        residual = problem.G @ x
+        residual -= problem.h
+        violation = max(
+            float(residual[problem.hard_rows].max(initial=0.0)),
+            float(np.maximum(problem.lb - x, x - problem.ub).max()),
+        )
+        if violation > HARD_ROW_TOLERANCE:
+            return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
         return ""
 
     def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -238,9 +240,7 @@ class SafetyFilter:
         count, nu = len(self.blocks), self.profile.nu
         if self.last_solution is None:
             return np.tile(target, (count, 1))
-        plan = self.last_solution[: count * nu].reshape(count, nu)
-        steps = np.repeat(plan, self.blocks, axis=0)  # (N, nu) one command per step
-        return steps[np.minimum(self.builder.layout.starts + 1, len(steps) - 1)]
+        return self.last_solution[: count * nu].reshape(count, nu)[self._shift]
 
     def _shape(
         self,
@@ -266,15 +266,14 @@ class SafetyFilter:
 
     def _passes(self, proposal: Proposal, data: TickData, measured) -> bool:
         excess = braking_excess(data, proposal.velocity, proposal.acceleration, measured)
-        return bool(np.max(excess) <= MONITOR_TOLERANCE)
+        return bool(excess.max() <= MONITOR_TOLERANCE)
 
     def _scaled(self, target, data: TickData, measured) -> tuple[Proposal | None, float]:
         """The largest scale of the translational target whose shaped command passes."""
-        trans = list(self.profile.translational_axes)
 
         def shaped(scale: float) -> Proposal:
             scaled = target.copy()
-            scaled[trans] *= scale
+            scaled[self._translational] *= scale
             return self.smoother.propose(scaled)
 
         best = shaped(0.0)
@@ -309,6 +308,14 @@ class SafetyFilter:
         if self.profile.nu == 2:
             return Command(float(velocity[0]), 0.0, float(velocity[1]))
         return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
+
+
+def _shifted_blocks(blocks: tuple[int, ...]) -> NDArray[np.int_]:
+    """(B,) for each block, the block of the previous plan that held the command one step after
+    the block's start (the last block for the last step): the plan shifted by one period."""
+    starts = np.concatenate([[0], np.cumsum(blocks)[:-1]])
+    block_of_step = np.repeat(np.arange(len(blocks)), blocks)  # (N,)
+    return block_of_step[np.minimum(starts + 1, len(block_of_step) - 1)]
 
 
 # --- validation (cheap, at the top of step) -------------------------------------------------

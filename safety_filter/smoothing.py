@@ -117,14 +117,17 @@ class CommandSmoother:
         self._after_stop = proposal.strong
 
     def _step(self, inp: InputParameter, target: NDArray[np.float64], accel_limit) -> Proposal:
-        limit = np.asarray(accel_limit)
         inp.current_velocity = self.velocity.tolist()
-        inp.current_acceleration = np.clip(self.acceleration, -limit, limit).tolist()
+        inp.current_acceleration = [
+            min(max(a, -bound), bound)
+            for a, bound in zip(self.acceleration.tolist(), accel_limit, strict=True)
+        ]
         inp.target_velocity = target.tolist()
         result = self._otg.update(inp, self._out)
         if result in (Result.Working, Result.Finished):
             return Proposal(np.array(self._out.new_velocity), np.array(self._out.new_acceleration))
         # ruckig refused the input (it should not): take an acceleration-limited step instead.
+        limit = np.asarray(accel_limit)
         step = np.clip(target - self.velocity, -limit * self.dt, limit * self.dt)
         return Proposal(self.velocity + step, step / self.dt, ok=False)
 

@@ -108,5 +108,5 @@ def braking_excess(
         else (0.0 if velocity[0] >= 0 else math.pi)
     )
     gap = np.abs((data.bearing - direction + math.pi) % (2 * math.pi) - math.pi)
-    approach = speed * np.cos(np.clip(gap - dpsi, 0.0, math.pi))
+    approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi, 0.0), math.pi))
     return np.where(data.active, approach - bound, -np.inf)

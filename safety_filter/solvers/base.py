@@ -91,7 +91,7 @@ class Backend:
             status = SolveStatus.TIME_LIMIT
         if x is not None:
             x = np.asarray(x, dtype=float).reshape(-1)
-            if not np.all(np.isfinite(x)):
+            if not np.isfinite(x).all():
                 x, status = None, SolveStatus.FAILED
         if status is not SolveStatus.SOLVED:
             x = None if status is not SolveStatus.INACCURATE else x

@@ -50,12 +50,18 @@ class DaqpBackend(Backend):
         self._shape: tuple[int, int] | None = None
 
     def _bounds(self, problem: QPProblem) -> tuple[np.ndarray, np.ndarray]:
-        upper = np.concatenate([problem.ub, problem.h])
-        lower = np.concatenate([problem.lb, np.full(problem.m, -_INF)])
-        return upper, lower
+        """DAQP's stacked bounds [variable bounds; rows], written into the workspace's arrays
+        (the rows' lower bounds stay -inf)."""
+        n = problem.n
+        self._upper[:n] = problem.ub
+        self._upper[n:] = problem.h
+        self._lower[:n] = problem.lb
+        return self._upper, self._lower
 
     def setup(self, problem: QPProblem) -> None:
         start = time.perf_counter()
+        self._upper = np.empty(problem.n + problem.m)
+        self._lower = np.full(problem.n + problem.m, -_INF)
         upper, lower = self._bounds(problem)
         model = daqp.Model()
         model.setup(
