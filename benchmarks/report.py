@@ -313,3 +313,48 @@ def markdown(results: dict) -> str:
     if results.get("recommendation"):
         lines += ["", "## Default backend", "", results["recommendation"]["text"]]
     return "\n".join(lines) + "\n"
+
+
+def compact_table(results: dict) -> str:
+    """A short table for the project README: per backend, success rate, median, p99 (wall and
+    CPU) solve time for each number of people (slash-separated), the maximum hard-row violation
+    and the whole-tick p99. Sorted by worst success rate, then shifted geometric mean at 20."""
+    rows = results["solve"]
+    groups = sorted({row["people"] for row in rows})
+    label = "/".join(str(g) for g in groups)
+    by_backend: dict[str, dict[int, dict]] = {}
+    for row in rows:
+        by_backend.setdefault(row["backend"], {})[row["people"]] = row
+    ticks = {(row["backend"], row["people"]): row for row in results.get("tick", [])}
+
+    def cells(backend: str, key: str, fmt) -> str:
+        return "/".join(fmt(by_backend[backend].get(g, {}).get(key, float("nan"))) for g in groups)
+
+    def sort_key(backend: str) -> tuple[float, float]:
+        worst = min(r["success_rate"] for r in by_backend[backend].values())
+        return (-worst, _finite_or_inf(by_backend[backend].get(20, {}).get("shifted_geomean")))
+
+    lines = [
+        f"| backend | mode | correct, {label} people | median solve [us] | p99 solve [us] "
+        "| p99 solve, CPU [us] | max hard-row violation | whole-tick p99 [us] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for backend in sorted(by_backend, key=sort_key):
+        some = next(iter(by_backend[backend].values()))
+        name = backend.removeprefix("filter:")
+        tick = "/".join(
+            _plain(ticks.get((f"tick:{name}", g), {}).get("p99", float("nan"))) for g in groups
+        )
+        lines.append(
+            f"| {backend} | {some['mode']} "
+            f"| {cells(backend, 'success_rate', lambda v: f'{100 * v:.0f}%')} "
+            f"| {cells(backend, 'median', _plain)} | {cells(backend, 'p99', _plain)} "
+            f"| {cells(backend, 'cpu_p99', _plain)} "
+            f"| {_sci(max(r['max_hard_violation'] or 0.0 for r in by_backend[backend].values()))} "
+            f"| {tick if backend.startswith('filter:') and '[' not in backend else ''} |"
+        )
+    return "\n".join(lines)
+
+
+def _plain(value: float) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.0f}"

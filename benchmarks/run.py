@@ -277,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     if rows:
         report.plot_percentiles(out / "percentiles.png", rows, args.budget_us)
         report.plot_profiles(out / "profiles.png", curves, TAUS)
+    if rows:
+        (out / "readme_table.md").write_text(report.compact_table(results) + "\n", "utf-8")
     markdown = report.markdown(results)
     (out / "results.md").write_text(markdown, encoding="utf-8")
     print(markdown)

@@ -138,6 +138,7 @@ def test_quick_run_writes_every_output(quick_run: Path):
         "samples.csv",
         "ticks.csv",
         "nlp.csv",
+        "readme_table.md",
         "percentiles.png",
         "profiles.png",
     ):
