@@ -61,7 +61,8 @@ QUICK_SAMPLES = 6
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
-        prog="python benchmarks/run.py", description=__doc__.split("\n\n")[0]
+        prog="python benchmarks/run.py",
+        description="Time and check QP backends on the safety filter's recorded QPs.",
     )
     parser.add_argument("--quick", action="store_true", help="short sets, few samples (< 2 min)")
     parser.add_argument(
