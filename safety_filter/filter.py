@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import FilterConfig, RobotProfile
-from .constraints import TickData
+from .constraints import Layout, TickData
 from .constraints.braking import braking_excess
 from .exceptions import SafetyFilterError
 from .prediction import Prediction
@@ -110,7 +110,7 @@ class SafetyFilter:
             self.stop_model = RubberSheet.load(cfg.personalization)
         self._lower = np.asarray(self.profile.min_velocity)
         self._upper = np.asarray(self.profile.max_velocity)
-        self._shift = _shifted_blocks(self.blocks)
+        self._shift = _shifted_blocks(self.builder.layout)
         self._translational = list(self.profile.translational_axes)
         self.reset()
 
@@ -310,12 +310,11 @@ class SafetyFilter:
         return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
 
 
-def _shifted_blocks(blocks: tuple[int, ...]) -> NDArray[np.int_]:
+def _shifted_blocks(layout: Layout) -> NDArray[np.int_]:
     """(B,) for each block, the block of the previous plan that held the command one step after
     the block's start (the last block for the last step): the plan shifted by one period."""
-    starts = np.concatenate([[0], np.cumsum(blocks)[:-1]])
-    block_of_step = np.repeat(np.arange(len(blocks)), blocks)  # (N,)
-    return block_of_step[np.minimum(starts + 1, len(block_of_step) - 1)]
+    block_of_step = np.repeat(np.arange(layout.n_blocks), layout.blocks)  # (N,)
+    return block_of_step[np.minimum(layout.starts + 1, layout.horizon - 1)]
 
 
 # --- validation (cheap, at the top of step) -------------------------------------------------
