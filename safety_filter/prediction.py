@@ -227,10 +227,11 @@ def prediction_function(
 class Prediction:
     """Evaluates :func:`prediction_function` through fixed numpy buffers (no conversions).
 
-    After :meth:`evaluate`, the attributes hold this tick's values (views, overwritten by the
-    next call): ``positions`` (B, 2), ``jacobian`` (B, 2, B*nu), ``coeff`` (K, B, B*nu),
-    ``offset`` (K, B), ``d_safety`` (K, B), ``required`` (K, B), ``field`` (B,),
-    ``field_jac`` (B, B*nu).
+    casadi writes every output into one flat buffer; :meth:`evaluate` copies it once, and the
+    attributes are views of that copy (this tick's values, kept when the next tick runs):
+    ``distance_now``, ``bearing_now``, ``d_safety_now``, ``required_now``, ``considered`` (K,),
+    ``positions`` (B, 2), ``jacobian`` (B, 2, B*nu), ``coeff`` (K, B, B*nu), ``offset`` (K, B),
+    ``d_safety`` (K, B), ``required`` (K, B), ``field`` (B,), ``field_jac`` (B, B*nu).
     """
 
     def __init__(
@@ -247,41 +248,16 @@ class Prediction:
         self.commands = np.zeros(nvar)
         self.persons = np.zeros((K, PERSON_COLUMNS))  # casadi (columns, K), column-major
         self.rotation = np.zeros(1)
-        self.distance_now = np.zeros(K)
-        self.bearing_now = np.zeros(K)
-        self.d_safety_now = np.zeros(K)
-        self.required_now = np.zeros(K)
-        self.considered = np.zeros(K)
-        # casadi writes column-major: a C-ordered (cols, rows) buffer is the transpose.
-        self._positions = np.zeros((nb, 2))
-        self._jac_t = np.zeros((nvar, 2 * nb))
-        self._coeff_t = np.zeros((nvar, K * nb))
-        self.offset_flat = np.zeros(K * nb)
-        self.d_safety_flat = np.zeros(K * nb)
-        self.required_flat = np.zeros(K * nb)
-        self.field = np.zeros(nb)
-        self._field_jac_t = np.zeros((nvar, nb))
+        sizes = [self.function.nnz_out(i) for i in range(self.function.n_out())]
+        ends = np.cumsum(sizes)
+        self._slices = [slice(end - size, end) for size, end in zip(sizes, ends, strict=True)]
+        self._values = np.zeros(int(ends[-1]))  # every output, in the function's order
         buffer, self._eval = self.function.buffer()
         self._buffer = buffer
         for i, array in enumerate((self.x0, self.commands, self.persons, self.rotation)):
             buffer.set_arg(i, memoryview(array))
-        results = (
-            self.distance_now,
-            self.bearing_now,
-            self.d_safety_now,
-            self.required_now,
-            self.considered,
-            self._positions,
-            self._jac_t,
-            self._coeff_t,
-            self.offset_flat,
-            self.d_safety_flat,
-            self.required_flat,
-            self.field,
-            self._field_jac_t,
-        )
-        for i, array in enumerate(results):
-            buffer.set_res(i, memoryview(array))
+        for i, part in enumerate(self._slices):
+            buffer.set_res(i, memoryview(self._values[part]))
         self.shape = (K, nb, nvar)
         self.check_times = np.cumsum(blocks) * dt  # (B,) time of each check point [s]
 
@@ -295,13 +271,27 @@ class Prediction:
         self.rotation[0] = rotation
         self._eval()
         K, nb, nvar = self.shape
-        self.positions = self._positions
-        self.jacobian = self._jac_t.T.reshape(nb, 2, nvar)
-        self.coeff = self._coeff_t.T.reshape(K, nb, nvar)
-        self.offset = self.offset_flat.reshape(K, nb)
-        self.d_safety = self.d_safety_flat.reshape(K, nb)
-        self.required = self.required_flat.reshape(K, nb)
-        self.field_jac = self._field_jac_t.T
+        values = self._values.copy()
+        (
+            self.distance_now,
+            self.bearing_now,
+            self.d_safety_now,
+            self.required_now,
+            self.considered,
+            positions,
+            jac,
+            coeff,
+            self.field,
+            field_jac,
+        ) = (values[part] for part in self._slices[:8] + self._slices[11:])
+        # casadi writes column-major: a C-ordered (cols, rows) block is the transpose.
+        self.positions = positions.reshape(nb, 2)
+        self.jacobian = jac.reshape(nvar, 2 * nb).T.reshape(nb, 2, nvar)
+        self.coeff = coeff.reshape(nvar, K * nb).T.reshape(K, nb, nvar)
+        self.offset, self.d_safety, self.required = (
+            values[part].reshape(K, nb) for part in self._slices[8:11]
+        )
+        self.field_jac = field_jac.reshape(nvar, nb).T
 
 
 __all__ = ["PERSON_COLUMNS", "Prediction", "prediction_function"]

@@ -170,9 +170,9 @@ def prepare_tick(
     engaged &= active
     position = persons[:, 0:2].copy()
     velocity = persons[:, 2:4].copy()
-    distance = prediction.distance_now.copy()
-    d_safety = prediction.d_safety_now.copy()
-    required = prediction.required_now.copy()
+    distance = prediction.distance_now
+    d_safety = prediction.d_safety_now
+    required = prediction.required_now
     target = None
     if engaged.any():
         target = required.copy()
@@ -182,8 +182,7 @@ def prepare_tick(
             target[slot] = max(stop, required[slot])
         required = np.where(engaged, target, required)
     margin = np.where(active, distance - required, _FAR)
-    positions, jacobian = prediction.positions.copy(), prediction.jacobian.copy()
-    required_pred = prediction.required.copy()
+    required_pred = prediction.required
     if target is not None:
         required_pred = np.where(
             engaged[:, None], np.maximum(required_pred, target[:, None]), required_pred
@@ -198,24 +197,24 @@ def prepare_tick(
         accel=accel,
         nominal=nominal,
         linearization=linearization,
-        positions=positions,
-        jacobian=jacobian,
-        normal_coeff=prediction.coeff.copy(),
-        normal_offset=prediction.offset.copy(),
+        positions=prediction.positions,
+        jacobian=prediction.jacobian,
+        normal_coeff=prediction.coeff,
+        normal_offset=prediction.offset,
         check_times=check_times,
         active=active,
         engaged=engaged,
         person_position=position,
         person_velocity=velocity,
         distance=distance,
-        bearing=prediction.bearing_now.copy(),
+        bearing=prediction.bearing_now,
         d_safety=d_safety,
         required=required,
         margin=margin,
         required_pred=required_pred,
-        d_safety_pred=prediction.d_safety.copy(),
-        field_value=prediction.field.copy(),
-        field_jacobian=prediction.field_jac.copy(),
+        d_safety_pred=prediction.d_safety,
+        field_value=prediction.field,
+        field_jacobian=prediction.field_jac,
         speed_bound=min(profile.max_speed, max(nominal_speed, speed_now)),
         yaw_bound=yaw_bound,
         rotation=rotation,
