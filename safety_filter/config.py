@@ -348,6 +348,9 @@ class FilterConfig:
         weights: cost weights.
         time_limit: largest solve time per tick [s]; a later answer is discarded (stop).
         personalization: optional file of rubber-sheet coefficient rows for the engaged person.
+        track_hold: how long [s] a person who vanished from the input is still considered,
+            predicted with constant velocity (:mod:`~safety_filter.tracks`); None = the
+            robot's t1 + t2; 0 = no hold.
     """
 
     robot: str | RobotProfile = "scout_mini"
@@ -360,6 +363,7 @@ class FilterConfig:
     weights: Weights = field(default_factory=Weights)
     time_limit: float = 0.02
     personalization: str | None = None
+    track_hold: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -404,6 +408,11 @@ class FilterConfig:
             raise ConfigError("FilterConfig.weights: expected Weights")
         if self.personalization is not None and not isinstance(self.personalization, str):
             raise ConfigError("FilterConfig.personalization: expected a file path")
+        if self.track_hold is None:
+            set_(self, "track_hold", self.robot.t1 + self.robot.t2)
+        else:
+            hold = _check_number("FilterConfig", "track_hold", self.track_hold, strict=False)
+            set_(self, "track_hold", hold)
         if self.robot.t1 < self.dt:
             raise ConfigError("RobotProfile.t1 must be at least one control period dt")
 

@@ -39,6 +39,7 @@ from .qp import QPBuilder, prepare_tick
 from .qp_problem import QPProblem
 from .smoothing import CommandSmoother, Proposal
 from .solvers import SolveResult, SolveStatus, make_backend
+from .tracks import TrackHold
 from .types import Command, Person, RobotState
 
 logger = logging.getLogger(__name__)
@@ -73,9 +74,11 @@ class FilterResult:
         reason: why the filter stopped ("" unless status is stop / invalid_input).
         diagnostics: dict, built on first access: "people" (per considered person: id,
             distance [m], d_safety [m], required [m], margin [m], zone, speed_cap [m/s],
-            braking_bound [m/s], engaged), "ignored_people" (beyond their public zone or
-            beyond K), "active_constraints" (rows at their bound per part), "max_slack",
-            "solver", "solver_status", "iterations", "build_time" [s], "solve_time" [s],
+            closing_speed [m/s], braking_bound [m/s], engaged), "ignored_people" (beyond
+            their public zone or beyond K), "held_people" (ids missing from this
+            tick's input, held from their last sighting, :mod:`.tracks`),
+            "active_constraints" (rows at their bound per part), "max_slack", "solver",
+            "solver_status", "iterations", "build_time" [s], "solve_time" [s],
             "tick_time" [s], "fallback" (what replaced the QP's command, "" if nothing).
     """
 
@@ -103,6 +106,7 @@ class SafetyFilter:
         self.builder = QPBuilder(self.profile, cfg.weights, self.blocks, cfg.max_people)
         self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
         self.smoother = CommandSmoother(self.profile, cfg.dt)
+        self.tracks = TrackHold(cfg.track_hold)
         self.stop_model = None
         if cfg.personalization is not None:
             from .proxemics.personalization import RubberSheet
@@ -116,11 +120,14 @@ class SafetyFilter:
 
     # --- public -------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Forget the previous plan, time and executed command (the robot is assumed at rest)."""
+        """Forget the previous plan, time and executed command (the next valid tick's measured
+        velocity becomes the executed command the smoothing starts from)."""
         self.smoother.reset()
+        self.tracks.reset()
         self.last_problem: QPProblem | None = None
         self.last_solution: NDArray[np.float64] | None = None
         self._last_t: float | None = None
+        self._started = False
 
     def step(
         self,
@@ -145,7 +152,8 @@ class SafetyFilter:
             return self._emergency(FilterStatus.INVALID_INPUT, problem, start, {})
         self._last_t = None if t is None else float(t)
         try:
-            return self._tick(nominal, robot, people, start)
+            people, held = self.tracks.update(people, self._last_t)
+            return self._tick(nominal, robot, people, start, held)
         except (
             ArithmeticError,
             AttributeError,
@@ -161,13 +169,23 @@ class SafetyFilter:
             return self._emergency(FilterStatus.STOP, f"internal error: {err!r}", start, {})
 
     # --- the tick -------------------------------------------------------------------------------
-    def _tick(self, nominal: Command, robot: RobotState, people, start: float) -> FilterResult:
+    def _tick(
+        self, nominal: Command, robot: RobotState, people, start: float, held: list
+    ) -> FilterResult:
         profile, nu = self.profile, self.profile.nu
         u_nom = self._axes(nominal.as_tuple())
         body = robot.body_velocity()
         measured = self._axes((body[0], body[1], robot.yaw_rate))
+        if not self._started:  # first tick after construction or reset(): start from the robot
+            self.smoother.reset(measured)
+            self._started = True
         state = np.array([robot.position[0], robot.position[1], robot.yaw])
-        record: dict = {"profile": profile, "people_in": people, "solver": self.backend.name}
+        record: dict = {
+            "profile": profile,
+            "people_in": people,
+            "held": held,
+            "solver": self.backend.name,
+        }
         target = np.minimum(np.maximum(u_nom, self._lower), self._upper)
 
         data, chosen = prepare_tick(
@@ -200,6 +218,13 @@ class SafetyFilter:
             problem=problem, slices=self.builder.slices, n_commands=self.builder.layout.n_commands
         )
         built = time.perf_counter()
+        unusable = _non_finite(problem)
+        if unusable:
+            self.last_solution = None
+            record.update(build_time=built - start, solve_time=0.0)
+            return self._emergency(
+                FilterStatus.STOP, f"QP data not finite: {unusable}", start, record
+            )
         result = self._solve(problem)
         record.update(build_time=built - start, solve_time=result.solve_time, result=result)
         failure = self._failure(problem, result)
@@ -231,7 +256,7 @@ class SafetyFilter:
             float(residual[problem.hard_rows].max(initial=0.0)),
             float(np.maximum(problem.lb - x, x - problem.ub).max()),
         )
-        if violation > HARD_ROW_TOLERANCE:
+        if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
             return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
         return ""
 
@@ -315,6 +340,12 @@ def _shifted_blocks(layout: Layout) -> NDArray[np.int_]:
     the block's start (the last block for the last step): the plan shifted by one period."""
     block_of_step = np.repeat(np.arange(layout.n_blocks), layout.blocks)  # (N,)
     return block_of_step[np.minimum(layout.starts + 1, layout.horizon - 1)]
+
+
+def _non_finite(problem: QPProblem) -> str:
+    """The names of the QP's arrays holding NaN or inf ("" when all are finite)."""
+    names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
+    return ", ".join(names)
 
 
 # --- validation (cheap, at the top of step) -------------------------------------------------
@@ -406,6 +437,7 @@ def _diagnostics(record: dict) -> dict:
         "max_slack": 0.0,
         "people": [],
         "ignored_people": [],
+        "held_people": record.get("held", []),
     }
     result = record.get("result")
     if result is not None:
@@ -447,6 +479,7 @@ def _diagnostics(record: dict) -> dict:
                 "margin": float(data.margin[slot]),
                 "zone": ZONE_NAMES[int(zones[slot])],
                 "speed_cap": float(cap[slot]),
+                "closing_speed": float(data.closing[slot]),
                 "braking_bound": float(bound[slot]),
                 "engaged": bool(data.engaged[slot]),
             }

@@ -58,10 +58,12 @@ def _extent(bearing, rotation, corners: NDArray[np.float64]):
     return best
 
 
-def _abs_angle(along, distance):
-    """|angle| [rad] between a direction and an offset of length ``distance`` whose component
-    along it is ``along`` (acos of the normalised dot product, guarded at 0 length)."""
-    return ca.acos(ca.fmin(ca.fmax(along / ca.fmax(distance, 1e-12), -1.0), 1.0))
+def _abs_angle(along, across):
+    """|angle| [rad] between a direction and an offset with components ``along`` and ``across``
+    it: atan2(|across|, along). Unlike acos of the normalised dot product, its derivative stays
+    finite on the direction itself (acos' is infinite at +-1, which made the speed field's
+    gradient NaN for a robot straight ahead of or behind a person)."""
+    return ca.atan2(ca.fabs(across), along)
 
 
 @lru_cache(maxsize=8)
@@ -124,7 +126,7 @@ def prediction_function(
         # now: the robot's reference point seen from the person
         dx, dy = x0[0] - px, x0[1] - py
         dist = ca.sqrt(dx**2 + dy**2)
-        abs_alpha = ca.if_else(defined > 0.5, _abs_angle(dx * hc + dy * hs, dist), 0.0)
+        abs_alpha = ca.if_else(defined > 0.5, _abs_angle(dx * hc + dy * hs, dy * hc - dx * hs), 0.0)
         d_now = speed * _direction_factor(abs_alpha, params) * human_time
         d_now = d_now + r_min + params.robot_size
         bearing = ca.atan2(-dy, -dx) - x0[2]
@@ -146,7 +148,9 @@ def prediction_function(
             ox = positions[0, k] - ubar_term[2 * k] - qx
             oy = positions[1, k] - ubar_term[2 * k + 1] - qy
             offsets.append(nx * ox + ny * oy)
-            abs_alpha = ca.if_else(defined > 0.5, _abs_angle(dx * hc + dy * hs, dist), 0.0)
+            abs_alpha = ca.if_else(
+                defined > 0.5, _abs_angle(dx * hc + dy * hs, dy * hc - dx * hs), 0.0
+            )
             d_safety = speed * _direction_factor(abs_alpha, params) * human_time
             d_safety = d_safety + r_min + params.robot_size
             # direction to the person in the predicted body frame, and the footprint's reach
@@ -161,7 +165,7 @@ def prediction_function(
             w = dx * hc + dy * hs
             u = -dx * hs + dy * hc
             dist = ca.sqrt(dx**2 + dy**2)
-            abs_alpha = _abs_angle(w, dist)
+            abs_alpha = _abs_angle(w, u)
             ramp = ca.fmax(0.0, 1.0 - abs_alpha / (math.pi / 2))
             spread = params.f_vel_x + (params.f_vel_y - params.f_vel_x) * ramp
             f_h = ca.if_else(defined > 0.5, spread, params.f_vel_x)

@@ -35,6 +35,7 @@ from .constraints import (
     static_bounds,
 )
 from .constraints.base import speeding_up, translational_speed
+from .constraints.braking import MAX_BRAKING_ROTATION
 from .prediction import Prediction
 from .proxemics.params import ProxemicParams
 from .proxemics.personalization import RubberSheet, comfortable_stop_distance
@@ -43,10 +44,6 @@ from .qp_problem import QPProblem
 from .stopping import rotation_during_stop
 from .types import Person
 
-#: Rotation the braking rows can represent (their polygon needs dpsi < pi/2) [rad]. Only a
-#: robot already turning faster than any near-people yaw rate exceeds it; the braking monitor
-#: (exact for any rotation) then decides on the shaped command.
-MAX_BRAKING_ROTATION = 1.4
 #: Far-away placeholder for empty person slots [m].
 _FAR = 1e3
 
@@ -182,6 +179,8 @@ def prepare_tick(
             target[slot] = max(stop, required[slot])
         required = np.where(engaged, target, required)
     margin = np.where(active, distance - required, _FAR)
+    towards_robot = (p0 - position) / np.maximum(distance, 1e-9)[:, None]
+    closing = np.where(active, np.maximum(np.sum(velocity * towards_robot, axis=1), 0.0), 0.0)
     required_pred = prediction.required
     if target is not None:
         required_pred = np.where(
@@ -211,6 +210,7 @@ def prepare_tick(
         d_safety=d_safety,
         required=required,
         margin=margin,
+        closing=closing,
         required_pred=required_pred,
         d_safety_pred=prediction.d_safety,
         field_value=prediction.field,

@@ -8,6 +8,11 @@ time t_r [s], with deceleration limit a_b [m/s^2] and jerk limit j_b [m/s^3]:
   the speed reached while the acceleration ramps to 0, and T' = t_r + max(a0, 0)/j_b + a_b/(2 j_b).
   It is exact for c >= a_b^2 / j_b from a0 = 0 and an upper bound otherwise;
 - its inverse ``max_approach_speed`` gives the largest c whose bound fits in a margin s [m].
+
+An obstacle that closes in at speed v_h [m/s] (a person walking towards the robot) consumes the
+margin while the robot reacts and stops: v_h (T_h + c'/a_b) with T_h = t_r + max(a0, 0)/j_b +
+a_b/j_b, since c'/a_b + a_b/j_b bounds the jerk-limited stop time from c' at zero acceleration
+(exact for c' >= a_b^2/j_b, else 2 sqrt(c'/j_b) is shorter). The bounds below take it out of s.
 """
 
 from __future__ import annotations
@@ -98,18 +103,29 @@ def stopping_distance_bound(
 
 
 def max_approach_speed(
-    margin: ArrayLike, *, decel: float, jerk: float, reaction_time: float = 0.0, accel: float = 0.0
+    margin: ArrayLike,
+    *,
+    decel: float,
+    jerk: float,
+    reaction_time: float = 0.0,
+    accel: float = 0.0,
+    closing: ArrayLike = 0.0,
 ):
-    """Largest speed [m/s] towards an obstacle whose stopping bound fits in ``margin`` [m].
+    """Largest speed [m/s] towards an obstacle whose stopping bound fits in ``margin`` [m]
+    while the obstacle closes in at ``closing`` v_h [m/s] (negative counts as 0).
 
-    ``c_max(s) = a_b (-T' + sqrt(T'^2 + 2 max(s, 0) / a_b)) - max(a0, 0)^2 / (2 j_b)``, floored
-    at 0: with no margin left the robot may only stand or move away. Vectorised, no checks
-    (hot path): the limits are validated once by the robot profile.
+    With L = T' + v_h / a_b: ``c_max(s) = a_b (-L + sqrt(L^2 + 2 max(s - v_h T_h, 0) / a_b))
+    - max(a0, 0)^2 / (2 j_b)``, floored at 0: with no margin left the robot may only stand or
+    move away. Vectorised over ``margin`` and ``closing``, no checks (hot path): the limits are
+    validated once by the robot profile.
     """
     ramp = max(accel, 0.0)
     lead = reaction_time + ramp / jerk + decel / (2 * jerk)
-    s = np.maximum(margin, 0.0)
-    boosted = decel * (np.sqrt(lead**2 + 2.0 * s / decel) - lead)
+    v_h = np.maximum(closing, 0.0)
+    lead_h = lead + decel / (2 * jerk)  # T_h: reaction, ramp and the stop's jerk phases [s]
+    span = lead + v_h / decel
+    s = np.maximum(np.asarray(margin, dtype=float) - v_h * lead_h, 0.0)
+    boosted = decel * (np.sqrt(span**2 + 2.0 * s / decel) - span)
     return np.maximum(boosted - ramp**2 / (2 * jerk), 0.0)
 
 
@@ -121,6 +137,7 @@ def oblique_approach_speed(
     jerk: float,
     reaction_time: float = 0.0,
     accel: float = 0.0,
+    closing: ArrayLike = 0.0,
 ):
     """Largest approach speed [m/s] towards an obstacle for a robot slower than ``speed_bound``.
 
@@ -134,18 +151,22 @@ def oblique_approach_speed(
         c <= s / (T' + (max(V, c_max(s)) + a0^2/(2 j_b)) / (2 a_b)) - a0^2/(2 j_b)
 
     (with V <= c_max(s) no speed the robot may have can overrun, and the bound equals c_max(s)).
-    It equals :func:`max_approach_speed` for a head-on approach at V = c_max(s). Vectorised over
-    ``margin``; floored at 0 (with no margin left the robot may only stand or move away).
+    An obstacle closing in at ``closing`` v_h [m/s] takes v_h (T_h + (V + a0^2/(2 j_b)) / a_b)
+    out of s first (module docstring). It equals :func:`max_approach_speed` for a head-on
+    approach at V = c_max(s). Vectorised over ``margin`` and ``closing``; floored at 0 (with no
+    margin left the robot may only stand or move away).
     """
     ramp = max(accel, 0.0)
     boost = ramp**2 / (2 * jerk)
     lead = reaction_time + ramp / jerk + decel / (2 * jerk)
-    s = np.maximum(margin, 0.0)
+    v_h = np.maximum(closing, 0.0)
     head_on = max_approach_speed(
-        s, decel=decel, jerk=jerk, reaction_time=reaction_time, accel=accel
+        margin, decel=decel, jerk=jerk, reaction_time=reaction_time, accel=accel, closing=v_h
     )
-    speed = np.maximum(speed_bound, head_on)
-    return np.maximum(s / (lead + (speed + boost) / (2 * decel)) - boost, 0.0)
+    speed = np.maximum(speed_bound, head_on) + boost
+    stop_time = lead + decel / (2 * jerk) + speed / decel  # T_h + v' / a_b [s]
+    s = np.maximum(np.asarray(margin, dtype=float) - v_h * stop_time, 0.0)
+    return np.maximum(s / (lead + speed / (2 * decel)) - boost, 0.0)
 
 
 def rotation_during_stop(

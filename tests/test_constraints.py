@@ -281,3 +281,42 @@ def test_braking_bound_of_tick_matches_stopping_module():
     )
     assert braking_bound(data)[0] == pytest.approx(float(expected))
     assert data.margin[0] == pytest.approx(1.5 - data.required[0])
+
+
+@pytest.mark.parametrize("name", ["scout_mini", "go1"])
+def test_bound_leaves_room_for_a_person_closing_in_during_the_ruckig_stop(name):
+    """A person closing in at v_h walks v_h (t1 + ruckig's stop duration) while the robot reacts
+    and stops; with the robot's own stop that must fit in the margin."""
+    profile = RobotProfile.preset(name)
+    decel, jerk = profile.brake_deceleration, profile.brake_jerk
+    rng = np.random.default_rng(5)
+    worst = -np.inf
+    for _ in range(400):
+        margin = rng.uniform(0.0, 4.0)
+        closing = rng.uniform(0.0, 2.0)
+        speed_bound = rng.uniform(0.0, profile.max_speed)
+        accel = rng.uniform(0.0, profile.max_acceleration[0])
+        bound = float(
+            oblique_approach_speed(
+                margin,
+                speed_bound,
+                decel=decel,
+                jerk=jerk,
+                reaction_time=profile.t1,
+                accel=accel,
+                closing=closing,
+            )
+        )
+        speed = rng.uniform(0.0, speed_bound)
+        cos_beta = min(1.0, bound / speed) if speed > 0 else 1.0
+        if bound == 0.0:
+            continue  # the robot may only stand or move away: nothing left to check
+        stop = stop_trajectory(speed, decel=decel, jerk=jerk, accel=accel).duration
+        person = closing * (profile.t1 + stop)
+        worst = max(worst, _travel_along(speed, cos_beta, accel, profile) + person - margin)
+    assert worst <= 1e-9
+    # Without the person's travel the fixed-margin bound overruns (the walking-person case).
+    margin, closing = 1.0, 1.4
+    fixed = float(max_approach_speed(margin, decel=decel, jerk=jerk, reaction_time=profile.t1))
+    stop = stop_trajectory(fixed, decel=decel, jerk=jerk).duration
+    assert _travel_along(fixed, 1.0, 0.0, profile) + closing * (profile.t1 + stop) > margin

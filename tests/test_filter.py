@@ -89,6 +89,34 @@ def test_solver_failure_gives_a_flagged_stop_never_the_nominal(mode):
     assert result.diagnostics["fallback"] == "emergency stop"
 
 
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_person_facing_the_robot_head_on_gives_finite_qp_data(robot):
+    """The robot on a person's heading line (standing, facing it): the speed field's gradient
+    along the plan must stay finite (acos' is infinite there)."""
+    filt = fresh(robot)
+    person = Person(1, (3.0, 0.0), heading=math.pi)
+    for k in range(3):
+        result = filt.step(Command(0.5), RobotState(), [person], t=k * 0.05)
+        assert result.status in ("free", "constrained")
+        problem = filt.last_problem
+        assert all(np.isfinite(getattr(problem, name)).all() for name in ("q", "G", "h"))
+
+
+def test_non_finite_qp_data_gives_a_flagged_stop():
+    filt = fresh("go1")
+    build = filt.builder.build
+
+    def poisoned(data):
+        problem = build(data)
+        problem.h[-1] = math.nan  # a soft row: the hard-row check alone would not see it
+        return problem
+
+    filt.builder.build = poisoned
+    result = filt.step(Command(0.5), RobotState(), [Person(1, (2.0, 0.5))], t=0.0)
+    assert result.status == "stop" and "not finite" in result.reason
+    assert filt.last_solution is None
+
+
 def _mutated(obj, name, value):
     object.__setattr__(obj, name, value)
     return obj
@@ -150,6 +178,18 @@ def test_reset_forgets_state():
     assert filt.last_problem is None and filt.last_solution is None
     assert np.all(filt.smoother.velocity == 0)
     assert filt.config.robot.name == "go1" and filt.profile.kinematics == "holonomic"
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_first_tick_after_construction_or_reset_starts_from_the_measured_velocity(robot):
+    """A filter started (or reset) under a moving robot shapes from its speed, not from rest."""
+    filt = fresh(robot)
+    moving = RobotState(velocity=(0.8, 0.0))
+    for _ in range(2):
+        result = filt.step(Command(1.0), moving, [], t=0.0)
+        assert result.status == "free"
+        assert 0.8 <= result.command.vx <= 0.8 + filt.profile.max_acceleration[0] * 0.05
+        filt.reset()
 
 
 def test_personalization_file_is_used(tmp_path):

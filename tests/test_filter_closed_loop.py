@@ -101,3 +101,58 @@ def test_person_crossing_in_front_of_the_go1_is_never_reached():
     # never inside the body radius plus the robot's front (the moving person's zone may be
     # entered by the person walking into it; the robot then brakes)
     assert min_gap >= 0.45 + 0.15 - 1e-6
+
+
+def test_person_walking_at_the_go1_is_never_approached_inside_the_safety_distance():
+    """A person walking straight at the robot consumes the margin while the robot brakes: the
+    braking bound must leave room for their travel (the robot is at rest, or backing away, by the
+    time they reach the safety distance)."""
+    from safety_filter.sim import ConstantVelocity, GoToGoal, Simulation, make_filter
+
+    metrics = (
+        Simulation(
+            make_filter("go1"),
+            robot=RobotState(),
+            people=[ConstantVelocity(1, (12.0, 0.0), (-1.4, 0.0))],
+            planner=GoToGoal((12.0, 0.0), 1.0, True),
+            duration=6.0,
+        )
+        .run()
+        .metrics
+    )
+    assert metrics.ticks_inside_safety_moving_towards == 0
+
+
+@pytest.mark.parametrize("robot", ["go1", "scout_mini"])
+def test_person_overtaking_close_beside_is_never_approached_once_ahead(robot):
+    """A person walks past the robot from behind, 0.25 m to its left, faster than it drives: their
+    bearing sweeps from behind to ahead within the robot's stop. The braking rows must cover the
+    bearings they take meanwhile, so the robot never moves towards them while they are inside
+    its required distance (margin <= 0), in particular once they are ahead."""
+    filt = SafetyFilter(FilterConfig(robot=robot))
+    velocity = np.array([1.5, 0.0])
+    start = np.array([-2.0, 0.25])
+    pose = np.zeros(3)
+    worst = -math.inf
+    for k in range(100):
+        q = start + velocity * k * DT
+        body = filt.smoother.velocity
+        vx, vy, w = (body[0], 0.0, body[1]) if filt.profile.nu == 2 else body
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        world = np.array([c * vx - s * vy, s * vx + c * vy])
+        state = RobotState(tuple(pose[:2]), pose[2], tuple(world), w)
+        offset = q - pose[:2]
+        result = filt.step(Command(0.8), state, [Person(1, tuple(q), tuple(velocity))], t=k * DT)
+        inside = [p for p in result.diagnostics["people"] if p["margin"] <= 0.0]
+        if inside:
+            worst = max(worst, float(world @ offset) / float(np.linalg.norm(offset)))
+        cmd = result.command
+        mid = pose[2] + cmd.wz * DT / 2
+        pose = pose + DT * np.array(
+            [
+                math.cos(mid) * cmd.vx - math.sin(mid) * cmd.vy,
+                math.sin(mid) * cmd.vx + math.cos(mid) * cmd.vy,
+                cmd.wz,
+            ]
+        )
+    assert worst <= 0.02  # m/s towards the person while they are inside

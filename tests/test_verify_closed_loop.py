@@ -166,12 +166,6 @@ def test_unsafe_campaign_names_the_failing_cases(tmp_path):
     assert worst["case_id"] in failing and worst["parameters"]["human_closing_speed"] > 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="filter issue reported to the lead: a person overtaking the Scout Mini cuts in 0.1 m "
-    "ahead; the filter keeps 0.3 m/s towards them (braking bound 0) - case c-scout_mini-3bd2f8e43d",
-)
 def test_default_configuration_passes_quick_sweep_both_robots(tmp_path):
     path = tmp_path / "hand.toml"
     path.write_text(

@@ -124,6 +124,8 @@ class TickData:
         required: (K,) distance the robot must keep now [m]: d_safety plus the footprint beyond
             robot_size (for the engaged person: the stop target, never less).
         margin: (K,) distance - required [m] (<= 0: the person is already inside).
+        closing: (K,) the person's speed towards the robot's reference point now [m/s] (>= 0):
+            the rate at which they consume the margin while the robot stops.
         required_pred: (K, B) required distance at the check steps [m].
         d_safety_pred: (K, B) safety distance at the check steps [m].
         field_value: (B,) speed-limit field where each block starts [m/s].
@@ -158,6 +160,7 @@ class TickData:
     d_safety: NDArray[np.float64]
     required: NDArray[np.float64]
     margin: NDArray[np.float64]
+    closing: NDArray[np.float64]
     required_pred: NDArray[np.float64]
     d_safety_pred: NDArray[np.float64]
     field_value: NDArray[np.float64]

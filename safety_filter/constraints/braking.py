@@ -3,14 +3,20 @@
 For person i at bearing beta_i (body frame) with margin s_i = distance - required distance, the
 approach component of u_0 must not exceed the oblique braking bound b_i
 (:func:`~safety_filter.stopping.oblique_approach_speed`, reaction time t1, emergency deceleration
-and jerk, current acceleration, u_0's speed bound V). The heading may turn by up to dpsi while
+and jerk, current acceleration, u_0's speed bound V, and the person's closing speed, which
+consumes the margin while the robot reacts and stops). The heading may turn by up to dpsi while
 the robot stops (yaw rate bounded near people, :attr:`RobotProfile.near_yaw_rate`), so the bound
 must hold for every direction e(beta + delta), |delta| <= dpsi. Three rows give a polygon inside
 that set (exact at its corners):
 
     v . e(beta - dpsi) <= b,   v . e(beta + dpsi) <= b,   v . e(beta) <= b cos(dpsi)
 
-v being u_0's translational velocity in the body frame. All right-hand sides come from measured
+v being u_0's translational velocity in the body frame. A person moving relative to the robot
+also changes their bearing while it reacts and stops (one overtaking close beside it goes from
+behind to ahead): :func:`bearing_sweep` gives the arc of bearings they take meanwhile (constant
+velocity, the robot keeping or dropping its velocity), and the rows cover that arc widened by
+dpsi (centre beta_c, half-width dpsi + sweep, capped at :data:`MAX_BRAKING_ROTATION`; the
+monitor, :func:`braking_excess`, is exact for any width). All right-hand sides come from measured
 quantities: no linearisation error on the step that is executed. A person already inside has
 b = 0: the robot may stand still or move away, never approach. Standing still always satisfies
 the rows, so they never make the QP infeasible.
@@ -26,6 +32,37 @@ from numpy.typing import NDArray
 from ..stopping import oblique_approach_speed, rotation_during_stop
 from .base import FILLER, ConstraintPart, TickData, speeding_up, translational_speed
 
+#: Half-width of the direction arc the braking rows can represent (their polygon needs it
+#: below pi/2) [rad]. Wider arcs are left to the braking monitor (exact for any width).
+MAX_BRAKING_ROTATION = 1.4
+
+
+def bearing_sweep(data: TickData, speed: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(K,) centre [rad, body frame] and half-width [rad] of the arc of bearings each person
+    takes while the robot reacts and stops from ``speed`` [m/s].
+
+    Over the reaction and stop time T = t1 + T_h-ramps + v'/a_b (:mod:`~safety_filter.stopping`)
+    the person moves with constant velocity h and the robot by at most its velocity v times T:
+    the arc spans the bearing now and those of q + h T - v T and q + h T (relative path
+    straight for each end; the robot's heading change is dpsi, counted separately).
+    """
+    profile = data.profile
+    decel, jerk = profile.brake_deceleration, profile.brake_jerk
+    ramp = max(data.brake_accel, 0.0)
+    duration = profile.t1 + ramp / jerk + decel / jerk + (speed + ramp**2 / (2 * jerk)) / decel
+    yaw = float(data.state[2])
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    vx = float(data.command[0])
+    vy = float(data.command[1]) if profile.nu == 3 else 0.0
+    robot = np.array([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy])
+    ahead = data.person_position - data.state[:2] + data.person_velocity * duration  # (K, 2)
+    low = high = np.zeros_like(data.bearing)
+    for end in (ahead - robot * duration, ahead):
+        turn = np.arctan2(end[:, 1], end[:, 0]) - yaw - data.bearing
+        turn = (turn + math.pi) % (2 * math.pi) - math.pi
+        low, high = np.minimum(low, turn), np.maximum(high, turn)
+    return data.bearing + (low + high) / 2, (high - low) / 2
+
 
 def braking_bound(data: TickData) -> NDArray[np.float64]:
     """(K,) largest approach speed b_i [m/s] allowed towards each person now."""
@@ -37,6 +74,7 @@ def braking_bound(data: TickData) -> NDArray[np.float64]:
         jerk=profile.brake_jerk,
         reaction_time=profile.t1,
         accel=data.brake_accel,
+        closing=data.closing,
     )
 
 
@@ -58,10 +96,11 @@ class Braking(ConstraintPart):
         return mask
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        dpsi = data.rotation
-        angles = data.bearing[:, None] + np.array([-dpsi, dpsi, 0.0])  # (K, 3)
+        centre, sweep = bearing_sweep(data, data.speed_bound)
+        half = np.minimum(data.rotation + sweep, MAX_BRAKING_ROTATION)[:, None]  # (K, 1)
+        angles = centre[:, None] + half * np.array([-1.0, 1.0, 0.0])  # (K, 3)
         bound = braking_bound(data)
-        rhs = bound[:, None] * np.array([1.0, 1.0, np.cos(dpsi)])
+        rhs = bound[:, None] * np.hstack([np.ones_like(half), np.ones_like(half), np.cos(half)])
         active = data.active[:, None]
         G[:] = 0.0
         G[:, 0] = np.where(active, np.cos(angles), 0.0).reshape(-1)
@@ -101,12 +140,14 @@ def braking_excess(
         jerk=profile.brake_jerk,
         reaction_time=profile.t1,
         accel=speeding_up(velocity, accel, profile),
+        closing=data.closing,
     )
     direction = (
         math.atan2(velocity[1], velocity[0])
         if profile.nu == 3
         else (0.0 if velocity[0] >= 0 else math.pi)
     )
-    gap = np.abs((data.bearing - direction + math.pi) % (2 * math.pi) - math.pi)
-    approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi, 0.0), math.pi))
+    centre, sweep = bearing_sweep(data, speed)
+    gap = np.abs((centre - direction + math.pi) % (2 * math.pi) - math.pi)
+    approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi - sweep, 0.0), math.pi))
     return np.where(data.active, approach - bound, -np.inf)

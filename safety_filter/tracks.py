@@ -1,0 +1,51 @@
+"""Track hold: a person who vanished from the filter's input is kept for a hold time.
+
+One dropped detection must not make the filter see nobody. A person last given at time t_s is
+kept for ``hold_time`` [s] after t_s, at the position predicted with constant velocity from that
+sighting, q + h (t - t_s); the filter flags them in its diagnostics ("held_people").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+from .types import Person
+
+
+class TrackHold:
+    """The people of the last sightings, held for ``hold_time`` [s] (0: no hold)."""
+
+    def __init__(self, hold_time: float) -> None:
+        self.hold_time = float(hold_time)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sighting."""
+        self._last: dict[int | str, tuple[Person, float]] = {}
+
+    def update(self, people: Sequence[Person], t: float | None) -> tuple[list[Person], list]:
+        """``people`` plus the held ones predicted to time ``t`` [s], and the held ids.
+
+        Without a time (``t`` None) nothing can be predicted: the input is returned as is.
+        """
+        if t is None or self.hold_time <= 0.0:
+            return list(people), []
+        seen = {person.id for person in people}
+        held: list[Person] = []
+        for pid, (person, sighted) in list(self._last.items()):
+            if pid in seen:
+                continue
+            age = t - sighted
+            if age > self.hold_time:
+                del self._last[pid]
+                continue
+            x, y = person.position
+            vx, vy = person.velocity
+            held.append(replace(person, position=(x + vx * age, y + vy * age)))
+        for person in people:
+            self._last[person.id] = (person, t)
+        return [*people, *held], [person.id for person in held]
+
+
+__all__ = ["TrackHold"]
