@@ -84,6 +84,25 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
+def source_revision(repo: str) -> dict:
+    """The git commit of ``repo`` and its files with uncommitted changes (the code measured);
+    empty when git or the repository is not there."""
+    import subprocess
+
+    def git(*args: str) -> str:
+        return subprocess.run(
+            ["git", "-C", repo, *args], capture_output=True, text=True, timeout=10, check=True
+        ).stdout
+
+    try:
+        commit = git("rev-parse", "HEAD").strip()
+        status = git("status", "--porcelain").splitlines()
+        changed = [line[3:] for line in status if not line.startswith("??")]
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"commit": commit, "uncommitted_changes": changed}
+
+
 def describe() -> dict:
     """CPU, OS, Python, package versions, thread pools and load: recorded beside results."""
     from threadpoolctl import threadpool_info

@@ -141,7 +141,7 @@ class ProblemSet:
 
     def describe(self) -> dict[str, Any]:
         """The set's description for results.json (no arrays)."""
-        first = self.problems[0]
+        first = self.problems[0] if self.problems else None
         return {
             "name": self.name,
             "scenario": self.scenario,
@@ -150,9 +150,9 @@ class ProblemSet:
             "robot": self.robot,
             "qps": len(self.problems),
             "ticks": len(self.ticks),
-            "variables": first.n,
-            "rows": first.m,
-            "hard_rows": int(first.hard_rows.sum()) if first.hard_rows is not None else 0,
+            "variables": first.n if first else 0,
+            "rows": first.m if first else 0,
+            "hard_rows": int(first.hard_rows.sum()) if first and first.hard_rows is not None else 0,
             "references": self.reference_sources(),
             "invalid_qps": len(self.invalid_ticks),
             "invalid_ticks": self.invalid_ticks[:20],

@@ -137,7 +137,7 @@ def problem_sets(
     folder: Path, quick: bool, record: bool, robot: str = "scout_mini"
 ) -> list[ProblemSet]:
     """The sets of :data:`SETS` recorded now and saved into ``folder`` (``record`` True), or every
-    set found in ``folder``."""
+    set found in ``folder``; QPs with NaN data are left out (a set may end up empty)."""
     names = saved_sets(folder)
     if record:
         names = [spec.name for spec in SETS]
@@ -156,7 +156,7 @@ def problem_sets(
                 f"WARNING {problem_set.name}: {len(dropped)} QPs with NaN/inf data left out "
                 f"(ticks {dropped[:10]}{' ...' if len(dropped) > 10 else ''})"
             )
-    return [s for s in sets if s.problems]
+    return sets
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -285,6 +285,12 @@ def markdown(results: dict) -> str:
         "objective gap to the exact reference and hard-row violation pass "
         f"{settings['tolerances']}",
         f"- Versions: {versions}",
+        f"- Code measured: commit {results.get('source', {}).get('commit', '?')[:12]}"
+        + (
+            f", uncommitted changes in {', '.join(results['source']['uncommitted_changes'])}"
+            if results.get("source", {}).get("uncommitted_changes")
+            else ""
+        ),
         "",
         "## Problem sets (recorded in tick order through the real SafetyFilter)",
         "",

@@ -184,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
 
     problem_dir = args.problems or out / "problems"
     sets = record.problem_sets(problem_dir, quick=args.quick, record=args.problems is None)
+    empty = [s for s in sets if not s.problems]  # every QP invalid: reported, not benchmarked
+    sets = [s for s in sets if s.problems]
     if args.quick:
         sets = [s.head(QUICK_QPS) for s in sets]
     for problem_set in sets:
@@ -251,6 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "duration_s": time.perf_counter() - started,
         "machine": machine.describe(),
+        "source": machine.source_revision(str(Path(__file__).resolve().parents[1])),
         "settings": {
             "quick": args.quick,
             "samples_per_group": samples,
@@ -264,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
             "gc_disabled_while_timing": True,
             "tolerances": dataclasses.asdict(tol),
         },
-        "problem_sets": [s.describe() for s in sets],
+        "problem_sets": [s.describe() for s in [*sets, *empty]],
         "order": order,
         "solve": rows,
         "tick": ticks,

@@ -149,9 +149,10 @@ def test_quick_run_writes_every_output(quick_run: Path):
 def test_quick_run_numbers_are_sane(quick_run: Path):
     results = json.loads((quick_run / "results.json").read_text())
     assert {s["people"] for s in results["problem_sets"]} >= {1}
-    for problem_set in results["problem_sets"]:
-        assert problem_set["qps"] > 0
+    for problem_set in results["problem_sets"]:  # a set may be empty if all its QPs had NaN
+        assert problem_set["qps"] + problem_set["invalid_qps"] > 0
         assert set(problem_set["references"]) <= {"daqp", "quadprog", "clarabel"}
+    assert any(problem_set["qps"] for problem_set in results["problem_sets"])
     rows = results["solve"]
     assert rows and results["tick"]
     for row in rows + results["tick"]:
