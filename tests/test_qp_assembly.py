@@ -1,8 +1,9 @@
 """The optimised QP assembly equals the straightforward one on recorded closed-loop ticks.
 
-The reference below is the previous implementation of the cost vector and of the separation,
-comfort and speed-cap rows (fresh arrays, ``np.where`` masks), kept here only as a slow
-reference; braking, speed-bound and acceleration rows are compared to their parts' own fill.
+The reference below is the previous implementation of the cost vector, of the separation,
+comfort, speed-cap and braking rows and of the braking monitor (fresh arrays, ``np.where``
+masks), kept here only as a slow reference; speed-bound and acceleration rows are compared to
+their parts' own fill.
 The ticks come from a closed loop through a seeded crowd with an engaged person, a person with
 a body heading and radius, and people walking up to the robot, for both robots.
 """
@@ -16,9 +17,15 @@ import pytest
 
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 from safety_filter.constraints import FILLER, TickData
-from safety_filter.constraints.base import Layout
+from safety_filter.constraints.base import Layout, speeding_up, translational_speed
+from safety_filter.constraints.braking import (
+    MAX_BRAKING_ROTATION,
+    braking_bound,
+    braking_excess,
+)
 from safety_filter.constraints.speed_cap import SpeedCap
 from safety_filter.qp import QPBuilder
+from safety_filter.stopping import oblique_approach_speed, rotation_during_stop
 
 TICKS = 120
 
@@ -85,7 +92,72 @@ def _reference_speed_cap(part: SpeedCap, data: TickData, G, h) -> None:
     )
 
 
+def _reference_sweep(data: TickData, speed: float):
+    profile = data.profile
+    decel, jerk = profile.brake_deceleration, profile.brake_jerk
+    ramp = max(data.brake_accel, 0.0)
+    duration = profile.t1 + ramp / jerk + decel / jerk + (speed + ramp**2 / (2 * jerk)) / decel
+    yaw = float(data.state[2])
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    vx = float(data.command[0])
+    vy = float(data.command[1]) if profile.nu == 3 else 0.0
+    robot = np.array([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy])
+    ahead = data.person_position - data.state[:2] + data.person_velocity * duration
+    low = high = np.zeros_like(data.bearing)
+    for end in (ahead - robot * duration, ahead):
+        turn = np.arctan2(end[:, 1], end[:, 0]) - yaw - data.bearing
+        turn = (turn + math.pi) % (2 * math.pi) - math.pi
+        low, high = np.minimum(low, turn), np.maximum(high, turn)
+    return data.bearing + (low + high) / 2, (high - low) / 2
+
+
+def _reference_braking(part, data: TickData, G, h) -> None:
+    centre, sweep = _reference_sweep(data, data.speed_bound)
+    half = np.minimum(data.rotation + sweep, MAX_BRAKING_ROTATION)[:, None]
+    angles = centre[:, None] + half * np.array([-1.0, 1.0, 0.0])
+    bound = braking_bound(data)
+    rhs = bound[:, None] * np.hstack([np.ones_like(half), np.ones_like(half), np.cos(half)])
+    active = data.active[:, None]
+    G[:] = 0.0
+    G[:, 0] = np.where(active, np.cos(angles), 0.0).reshape(-1)
+    if part.layout.nu == 3:
+        G[:, 1] = np.where(active, np.sin(angles), 0.0).reshape(-1)
+    h[:] = np.where(active, rhs, FILLER).reshape(-1)
+
+
+def _reference_excess(data: TickData, velocity, accel, measured) -> np.ndarray:
+    profile = data.profile
+    yaw = profile.nu - 1
+    speed = translational_speed(velocity, profile)
+    rate = max(abs(float(velocity[yaw])), abs(float(measured[yaw])))
+    dpsi = rotation_during_stop(
+        rate,
+        decel=profile.emergency_deceleration[yaw],
+        jerk=profile.emergency_jerk[yaw],
+        reaction_time=profile.t1,
+    )
+    bound = oblique_approach_speed(
+        data.margin,
+        speed,
+        decel=profile.brake_deceleration,
+        jerk=profile.brake_jerk,
+        reaction_time=profile.t1,
+        accel=speeding_up(velocity, accel, profile),
+        closing=data.closing,
+    )
+    direction = (
+        math.atan2(velocity[1], velocity[0])
+        if profile.nu == 3
+        else (0.0 if velocity[0] >= 0 else math.pi)
+    )
+    centre, sweep = _reference_sweep(data, speed)
+    gap = np.abs((centre - direction + math.pi) % (2 * math.pi) - math.pi)
+    approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi - sweep, 0.0), math.pi))
+    return np.where(data.active, approach - bound, -np.inf)
+
+
 REFERENCE = {
+    "braking": _reference_braking,
     "separation": lambda part, data, G, h: _reference_separation(part.layout, data, G, h),
     "comfort": lambda part, data, G, h: _reference_comfort(part.layout, data, G, h),
     "speed_cap": _reference_speed_cap,
@@ -113,6 +185,13 @@ def test_assembly_equals_reference_on_recorded_ticks(robot):
         compared += 1
         engaged_ticks += bool(data.engaged.any())
         np.testing.assert_array_equal(problem.q, _reference_q(builder, data))
+        sent, accel = filt.smoother.velocity, filt.smoother.acceleration
+        for velocity in (sent, -0.5 * sent, data.nominal, np.zeros_like(sent)):
+            np.testing.assert_array_equal(
+                braking_excess(data, velocity, accel, sent),
+                _reference_excess(data, velocity, accel, sent),
+                err_msg="braking monitor",
+            )
         for part in builder.parts:
             rows = builder.slices[part.name]
             G = np.full((part.rows(), builder.layout.n), np.nan)

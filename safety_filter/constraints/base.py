@@ -51,12 +51,12 @@ class Layout:
     nu: int
     people: int
 
-    @property
+    @cached_property
     def horizon(self) -> int:
         """N steps."""
         return sum(self.blocks)
 
-    @property
+    @cached_property
     def n_blocks(self) -> int:
         """Number of command blocks B (= number of check points)."""
         return len(self.blocks)
@@ -71,24 +71,24 @@ class Layout:
         """(B,) number of steps done at the end of each block (the check steps, 1..N)."""
         return np.cumsum(self.blocks).astype(int)
 
-    @property
+    @cached_property
     def n_commands(self) -> int:
         """Columns of U (B blocks x nu)."""
         return self.n_blocks * self.nu
 
-    @property
+    @cached_property
     def speed_slack(self) -> slice:
         """Columns of the speed-cap slacks (one per block)."""
         start = self.n_commands
         return slice(start, start + self.n_blocks)
 
-    @property
+    @cached_property
     def comfort_slack(self) -> slice:
         """Column of the comfort slack (one, shared by every person: the deepest intrusion)."""
         start = self.n_commands + self.n_blocks
         return slice(start, start + 1)
 
-    @property
+    @cached_property
     def n(self) -> int:
         """Number of variables."""
         return self.n_commands + self.n_blocks + 1
@@ -135,7 +135,8 @@ class TickData:
         rotation: heading change the braking rows allow for while stopping [rad].
         brake_accel: acceleration towards the people assumed at the start of a stop [m/s^2].
 
-    Derived on access (not needed to build the QP): :attr:`offset`, :attr:`predicted`.
+    Derived on access: :attr:`offset`, :attr:`predicted` (not needed to build the QP),
+    :attr:`relative`, :attr:`robot_velocity` (shared by the braking rows and the monitor).
     """
 
     profile: RobotProfile
@@ -174,6 +175,20 @@ class TickData:
     def offset(self) -> NDArray[np.float64]:
         """(B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m]."""
         return self.positions - self.jacobian @ self.linearization.reshape(-1)
+
+    @cached_property
+    def relative(self) -> NDArray[np.float64]:
+        """(K, 2) person positions relative to the robot's reference point now [m]."""
+        return self.person_position - self.state[:2]
+
+    @cached_property
+    def robot_velocity(self) -> NDArray[np.float64]:
+        """(2,) world-frame translational velocity of the executed command [m/s]."""
+        yaw = float(self.state[2])
+        cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+        vx = float(self.command[0])
+        vy = float(self.command[1]) if self.profile.nu == 3 else 0.0
+        return np.array([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy])
 
     @cached_property
     def predicted(self) -> NDArray[np.float64]:

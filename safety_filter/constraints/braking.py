@@ -50,18 +50,24 @@ def bearing_sweep(data: TickData, speed: float) -> tuple[NDArray[np.float64], ND
     decel, jerk = profile.brake_deceleration, profile.brake_jerk
     ramp = max(data.brake_accel, 0.0)
     duration = profile.t1 + ramp / jerk + decel / jerk + (speed + ramp**2 / (2 * jerk)) / decel
-    yaw = float(data.state[2])
-    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
-    vx = float(data.command[0])
-    vy = float(data.command[1]) if profile.nu == 3 else 0.0
-    robot = np.array([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy])
-    ahead = data.person_position - data.state[:2] + data.person_velocity * duration  # (K, 2)
-    low = high = np.zeros_like(data.bearing)
-    for end in (ahead - robot * duration, ahead):
-        turn = np.arctan2(end[:, 1], end[:, 0]) - yaw - data.bearing
-        turn = (turn + math.pi) % (2 * math.pi) - math.pi
-        low, high = np.minimum(low, turn), np.maximum(high, turn)
-    return data.bearing + (low + high) / 2, (high - low) / 2
+    # ends[1] = q + h T (relative to the robot now), ends[0] = ends[1] - v T
+    ends = np.multiply(data.person_velocity, duration)[None].repeat(2, axis=0)  # (2, K, 2)
+    ends += data.relative
+    ends[0] -= data.robot_velocity * duration
+    turn = np.arctan2(ends[:, :, 1], ends[:, :, 0])  # (2, K)
+    turn -= float(data.state[2])
+    turn -= data.bearing
+    turn += math.pi
+    turn %= 2 * math.pi
+    turn -= math.pi
+    low = np.minimum(np.minimum(0.0, turn[0]), turn[1])
+    high = np.maximum(np.maximum(0.0, turn[0]), turn[1])
+    centre = low + high
+    centre /= 2
+    centre += data.bearing
+    high -= low
+    high /= 2
+    return centre, high
 
 
 def braking_bound(data: TickData) -> NDArray[np.float64]:
@@ -97,16 +103,25 @@ class Braking(ConstraintPart):
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         centre, sweep = bearing_sweep(data, data.speed_bound)
-        half = np.minimum(data.rotation + sweep, MAX_BRAKING_ROTATION)[:, None]  # (K, 1)
-        angles = centre[:, None] + half * np.array([-1.0, 1.0, 0.0])  # (K, 3)
-        bound = braking_bound(data)
-        rhs = bound[:, None] * np.hstack([np.ones_like(half), np.ones_like(half), np.cos(half)])
-        active = data.active[:, None]
+        half = np.add(sweep, data.rotation, out=sweep)
+        np.minimum(half, MAX_BRAKING_ROTATION, out=half)
+        angles = np.empty((self.layout.people, 3))  # directions beta_c - w, beta_c + w, beta_c
+        np.subtract(centre, half, out=angles[:, 0])
+        np.add(centre, half, out=angles[:, 1])
+        angles[:, 2] = centre
+        inactive = ~data.active
         G[:] = 0.0
-        G[:, 0] = np.where(active, np.cos(angles), 0.0).reshape(-1)
+        columns = G.reshape(self.layout.people, 3, self.layout.n)
+        np.cos(angles, out=columns[:, :, 0])
         if self.layout.nu == 3:
-            G[:, 1] = np.where(active, np.sin(angles), 0.0).reshape(-1)
-        h[:] = np.where(active, rhs, FILLER).reshape(-1)
+            np.sin(angles, out=columns[:, :, 1])
+        columns[inactive] = 0.0
+        bound = braking_bound(data)
+        rhs = h.reshape(self.layout.people, 3)
+        rhs[:, 0] = bound
+        rhs[:, 1] = bound
+        np.multiply(bound, np.cos(half), out=rhs[:, 2])
+        rhs[inactive] = FILLER
 
 
 def braking_excess(
@@ -148,6 +163,17 @@ def braking_excess(
         else (0.0 if velocity[0] >= 0 else math.pi)
     )
     centre, sweep = bearing_sweep(data, speed)
-    gap = np.abs((centre - direction + math.pi) % (2 * math.pi) - math.pi)
-    approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi - sweep, 0.0), math.pi))
-    return np.where(data.active, approach - bound, -np.inf)
+    gap = np.subtract(centre, direction, out=centre)
+    gap += math.pi
+    gap %= 2 * math.pi
+    gap -= math.pi
+    np.abs(gap, out=gap)
+    gap -= dpsi
+    gap -= sweep
+    np.maximum(gap, 0.0, out=gap)
+    np.minimum(gap, math.pi, out=gap)
+    approach = np.cos(gap, out=gap)
+    approach *= speed
+    approach -= bound
+    approach[~data.active] = -np.inf
+    return approach
