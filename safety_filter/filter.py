@@ -116,6 +116,7 @@ class SafetyFilter:
         self._upper = np.asarray(self.profile.max_velocity)
         self._shift = _shifted_blocks(self.builder.layout)
         self._translational = list(self.profile.translational_axes)
+        self._hard_rows = _hard_prefix(self.builder.hard_rows)
         self.reset()
 
     # --- public -------------------------------------------------------------------------------
@@ -250,10 +251,11 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
-        residual = problem.G @ x
-        residual -= problem.h
+        rows = self._hard_rows if problem.hard_rows is self.builder.hard_rows else problem.hard_rows
+        residual = problem.G[rows] @ x
+        residual -= problem.h[rows]
         violation = max(
-            float(residual[problem.hard_rows].max(initial=0.0)),
+            float(residual.max(initial=0.0)),
             float(np.maximum(problem.lb - x, x - problem.ub).max()),
         )
         if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
@@ -340,6 +342,13 @@ def _shifted_blocks(layout: Layout) -> NDArray[np.int_]:
     the block's start (the last block for the last step): the plan shifted by one period."""
     block_of_step = np.repeat(np.arange(layout.n_blocks), layout.blocks)  # (N,)
     return block_of_step[np.minimum(layout.starts + 1, layout.horizon - 1)]
+
+
+def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
+    """The hard rows as a slice when they are the first rows (the builder's layout), else the
+    mask itself: a slice selects them without copying G."""
+    count = int(hard_rows.sum())
+    return slice(0, count) if hard_rows[:count].all() else hard_rows
 
 
 def _non_finite(problem: QPProblem) -> str:

@@ -120,19 +120,14 @@ def prepare_tick(
     # --- people: pack, pre-select the nearest K that may be inside their public zone --------
     count = len(people)
     nan = math.nan
-    table = np.array(
-        [
-            (
-                *p.position,
-                *p.velocity,
-                nan if p.heading is None else p.heading,
-                nan if p.radius is None else p.radius,
-                p.engaged,
-            )
-            for p in people
-        ],
-        dtype=float,
-    ).reshape(count, 7)
+    flat: list = []  # one flat list: np.array converts it faster than a list of rows
+    extend = flat.extend
+    for p in people:
+        heading, radius = p.heading, p.radius
+        extend(p.position)
+        extend(p.velocity)
+        extend((nan if heading is None else heading, nan if radius is None else radius, p.engaged))
+    table = np.array(flat, dtype=float).reshape(count, 7)
     distance_all = np.hypot(table[:, 0] - p0[0], table[:, 1] - p0[1])
     r_min = np.fmax(table[:, 5], params.r_p)
     # upper bound of the public-zone boundary (direction factor <= 1, widest footprint reach)
@@ -180,7 +175,8 @@ def prepare_tick(
         required = np.where(engaged, target, required)
     margin = np.where(active, distance - required, _FAR)
     towards_robot = (p0 - position) / np.maximum(distance, 1e-9)[:, None]
-    closing = np.where(active, np.maximum(np.sum(velocity * towards_robot, axis=1), 0.0), 0.0)
+    towards = velocity[:, 0] * towards_robot[:, 0] + velocity[:, 1] * towards_robot[:, 1]
+    closing = np.where(active, np.maximum(towards, 0.0), 0.0)
     required_pred = prediction.required
     if target is not None:
         required_pred = np.where(
