@@ -85,6 +85,12 @@ def test_stepping_out_person_is_hidden_until_the_robot_is_near():
     assert [p.id for p in model.people(2 * DT)] == [1]
 
 
+def test_person_already_near_at_the_start_is_visible_from_the_start():
+    """Nobody can step out from closer than where they stand when the run begins."""
+    model = SteppingOut(Standing(1, (0.5, 0.3)), distance=1.0, robot_start=(0.0, 0.0))
+    assert [p.id for p in model.people(0.0)] == [1]
+
+
 def _encounter(robot, **changes):
     params = {
         "index": 0,

@@ -73,12 +73,20 @@ def encounter(case: Case, config: FilterConfig) -> dict[str, Any]:
 
 class SteppingOut(PeopleModel):
     """People of ``inner`` who stay hidden until the robot first comes within ``distance`` [m]
-    (sensor origin to centroid) of one of them; from then on they are present."""
+    (sensor origin to centroid) of one of them; from then on they are present.
 
-    def __init__(self, inner: PeopleModel, distance: float) -> None:
+    A person already within ``distance`` of ``robot_start`` [m] when the run begins cannot step
+    out later than that: they are visible from the start.
+    """
+
+    def __init__(
+        self, inner: PeopleModel, distance: float, robot_start: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
         self.inner = inner
         self.distance = float(distance)
-        self.visible = False
+        self.visible = any(
+            math.dist(person.position, robot_start) <= self.distance for person in inner.people(0.0)
+        )
 
     def people(self, t: float) -> list[Person]:
         return self.inner.people(t) if self.visible else []
@@ -121,6 +129,7 @@ def simulate(case: Case, config: FilterConfig, plant: Plant):
 
     p = case.params
     layout = encounter(case, config)
+    start = RobotState()  # the origin, facing +x (see the module docstring)
     person: PeopleModel
     if p["human_speed"] > 0:
         person = ConstantVelocity(1, layout["person_start"], layout["person_velocity"])
@@ -128,7 +137,7 @@ def simulate(case: Case, config: FilterConfig, plant: Plant):
         person = Standing(1, layout["person_start"], heading=math.pi)
     if p["appear_extra"] >= 0:
         budget = filter_budget(config, p["cruise_speed"], p["human_speed"], p["approach_angle_deg"])
-        person = SteppingOut(person, budget["total"] + p["appear_extra"])
+        person = SteppingOut(person, budget["total"] + p["appear_extra"], start.position)
     perception = Perception(
         PerceptionSettings(
             latency=max(p["reaction_time"] - config.dt, 0.0),
@@ -144,7 +153,7 @@ def simulate(case: Case, config: FilterConfig, plant: Plant):
     )
     simulation = Simulation(
         SafetyFilter(config),
-        robot=RobotState(),
+        robot=start,
         people=[person],
         planner=planner,
         duration=layout["duration"],
