@@ -6,7 +6,6 @@ import errno
 import importlib.util
 import math
 import socket
-import threading
 import time
 
 import pytest
@@ -16,15 +15,7 @@ from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
 from safety_filter.exceptions import InvalidInputError, MissingDependencyError, PlatformError
 from safety_filter.types import Command
 
-
-@pytest.fixture(autouse=True)
-def no_thread_left():
-    before = set(threading.enumerate())
-    yield
-    deadline = time.monotonic() + 2.0
-    while set(threading.enumerate()) - before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert not set(threading.enumerate()) - before
+pytestmark = pytest.mark.usefixtures("no_thread_left")
 
 
 def client(sim: SimulatedGo1, **kwargs) -> Go1:

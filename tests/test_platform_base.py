@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import threading
 import time
 
 import pytest
@@ -15,14 +14,7 @@ from safety_filter.types import Command
 LIMITS = VelocityLimits(vx=(-1.0, 2.0), vy=(-0.5, 0.5), wz=(-1.0, 1.0))
 
 
-@pytest.fixture(autouse=True)
-def no_thread_left():
-    before = set(threading.enumerate())
-    yield
-    deadline = time.monotonic() + 2.0
-    while set(threading.enumerate()) - before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert not set(threading.enumerate()) - before
+pytestmark = pytest.mark.usefixtures("no_thread_left")
 
 
 class FakeRobot(Platform):

@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import math
 import socket
-import threading
-import time
 import uuid
 
 import numpy as np
@@ -19,15 +17,7 @@ from safety_filter.commands.run import PlatformBase, run_on_platform
 from safety_filter.sim import run_scenario
 from safety_filter.types import Command, RobotState
 
-
-@pytest.fixture(autouse=True)
-def no_thread_left():
-    before = set(threading.enumerate())
-    yield
-    deadline = time.monotonic() + 2.0
-    while set(threading.enumerate()) - before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert not set(threading.enumerate()) - before
+pytestmark = pytest.mark.usefixtures("no_thread_left")
 
 
 @pytest.mark.slow

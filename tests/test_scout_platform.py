@@ -4,7 +4,6 @@ bus (a unique channel per test), and its faults."""
 from __future__ import annotations
 
 import math
-import threading
 import time
 import uuid
 
@@ -16,15 +15,7 @@ from platforms.scout_mini import ScoutMini, SimulatedScoutMini, encode_motion  #
 from safety_filter.exceptions import PlatformError  # noqa: E402
 from safety_filter.types import Command  # noqa: E402
 
-
-@pytest.fixture(autouse=True)
-def no_thread_left():
-    before = set(threading.enumerate())
-    yield
-    deadline = time.monotonic() + 2.0
-    while set(threading.enumerate()) - before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert not set(threading.enumerate()) - before
+pytestmark = pytest.mark.usefixtures("no_thread_left")
 
 
 @pytest.fixture
