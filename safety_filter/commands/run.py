@@ -176,8 +176,8 @@ def run_on_platform(
     of :class:`platforms.go1.Go1`; ``channel``, ``interface`` of
     :class:`platforms.scout_mini.ScoutMini`); the simulated robots need none.
     """
-    from ..sim import SCENARIOS, Perception, PerceptionSettings, Simulation
-    from ..sim.scenarios import SETTLE_TIME, ScenarioContext, Settled, make_filter
+    from ..sim import SCENARIOS
+    from ..sim.scenarios import make_filter, scenario_simulation
 
     if platform_name not in PLATFORMS:
         raise InvalidInputError("platform", f"expected one of {', '.join(PLATFORMS)}")
@@ -185,50 +185,30 @@ def run_on_platform(
         raise InvalidInputError("scenario", f"expected one of {', '.join(SCENARIOS)}")
     robot = PLATFORMS[platform_name]
     safety_filter = make_filter(robot)
-    profile = safety_filter.profile
-    run_time = float(duration) if duration is not None else SCENARIOS[scenario].duration
-    setup = SCENARIOS[scenario].build(
-        ScenarioContext(
-            robot=robot,
-            kinematics=profile.kinematics,
-            cruise_speed=min(1.0, float(profile.max_speed)),
-            seed=seed,
-            duration=run_time,
-            people_file=people_file,
-        )
-    )
-    tolerance = 0.3
-    until = (
-        Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
-        if settle
-        else None
-    )
     with ExitStack() as stack:
-        platform = _platform(platform_name, profile, dict(connection or {}), stack)
-        stack.enter_context(platform)
-        base = PlatformBase(platform, setup.robot)
-        simulation = Simulation(
-            safety_filter,
-            robot=base.state,
-            people=setup.people,
-            planner=setup.planner,
-            duration=run_time,
-            perception=Perception(PerceptionSettings(latency=float(profile.t1)), seed=seed),
-            until=until,
+
+        def platform_base(start: RobotState) -> PlatformBase:
+            """The robot, through its platform, replaces the simulated base."""
+            platform = _platform(
+                platform_name, safety_filter.profile, dict(connection or {}), stack
+            )
+            stack.enter_context(platform)
+            return PlatformBase(platform, start)
+
+        simulation = scenario_simulation(
+            scenario,
+            robot=robot,
+            seed=seed,
+            duration=duration,
+            people_file=people_file,
             log_path=log_path,
-            metadata={
-                "scenario": scenario,
-                "robot": robot,
-                "seed": seed,
-                "platform": platform_name,
-                **setup.extras,
-            },
-            goal=setup.goal,
-            goal_tolerance=tolerance,
+            settle=settle,
+            safety_filter=safety_filter,
+            base_factory=platform_base,
+            metadata={"platform": platform_name},
         )
-        simulation.base = base  # the robot, through its platform, replaces the simulated base
         result = simulation.run()
-    return result, base
+    return result, simulation.base
 
 
 def run(args: argparse.Namespace) -> int:

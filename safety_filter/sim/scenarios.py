@@ -263,6 +263,75 @@ def make_filter(robot: str = "scout_mini", config: Any = None) -> Any:
     return SafetyFilter(config if config is not None else FilterConfig(robot=robot))
 
 
+def scenario_simulation(
+    name: str,
+    *,
+    robot: str = "scout_mini",
+    seed: int = 0,
+    duration: float | None = None,
+    config: Any = None,
+    people_file: str | Path | None = None,
+    perception: PerceptionSettings | None = None,
+    log_path: str | Path | None = None,
+    settle: bool = True,
+    safety_filter: Any = None,
+    on_tick: Callable[[dict[str, Any], Any], None] | None = None,
+    base_factory: Callable[[RobotState], Any] | None = None,
+    metadata: dict[str, Any] | None = None,
+) -> Simulation:
+    """The :class:`Simulation` of scenario ``name``, ready to run (see :func:`run_scenario`).
+
+    ``base_factory(start)`` builds what executes the commands from the scenario's initial
+    robot state (default: the simulated base); ``metadata`` adds fields to the log header.
+    """
+    if name not in SCENARIOS:
+        raise ConfigError(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
+    if safety_filter is None:
+        safety_filter = make_filter(robot, config)
+    profile = safety_filter.profile
+    run_time = float(duration) if duration is not None else SCENARIOS[name].duration
+    ctx = ScenarioContext(
+        robot=robot,
+        kinematics=profile.kinematics,
+        cruise_speed=min(1.0, float(profile.max_speed)),
+        seed=seed,
+        duration=run_time,
+        people_file=None if people_file is None else Path(people_file),
+    )
+    setup = SCENARIOS[name].build(ctx)
+    settings = perception or PerceptionSettings(
+        default_latency(profile.t1, safety_filter.config.dt)
+    )
+    tolerance = 0.3
+    until = (
+        Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
+        if settle
+        else None
+    )
+    base = None if base_factory is None else base_factory(setup.robot)
+    return Simulation(
+        safety_filter,
+        robot=setup.robot if base is None else base.state,
+        people=setup.people,
+        planner=setup.planner,
+        duration=run_time,
+        perception=Perception(settings, seed=seed),
+        until=until,
+        log_path=log_path,
+        metadata={
+            "scenario": name,
+            "robot": robot,
+            "seed": seed,
+            **setup.extras,
+            **(metadata or {}),
+        },
+        goal=setup.goal,
+        goal_tolerance=tolerance,
+        base=base,
+        on_tick=on_tick,
+    )
+
+
 def run_scenario(
     name: str,
     *,
@@ -296,42 +365,17 @@ def run_scenario(
     Raises:
         ConfigError: unknown scenario or robot. TrajectoryFormatError: bad people file.
     """
-    if name not in SCENARIOS:
-        raise ConfigError(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    if safety_filter is None:
-        safety_filter = make_filter(robot, config)
-    profile = safety_filter.profile
-    run_time = float(duration) if duration is not None else SCENARIOS[name].duration
-    ctx = ScenarioContext(
+    simulation = scenario_simulation(
+        name,
         robot=robot,
-        kinematics=profile.kinematics,
-        cruise_speed=min(1.0, float(profile.max_speed)),
         seed=seed,
-        duration=run_time,
-        people_file=None if people_file is None else Path(people_file),
-    )
-    setup = SCENARIOS[name].build(ctx)
-    settings = perception or PerceptionSettings(
-        default_latency(profile.t1, safety_filter.config.dt)
-    )
-    tolerance = 0.3
-    until = (
-        Settled(hold=SETTLE_TIME, engaged=setup.engaged, goal=setup.goal, tolerance=tolerance)
-        if settle
-        else None
-    )
-    simulation = Simulation(
-        safety_filter,
-        robot=setup.robot,
-        people=setup.people,
-        planner=setup.planner,
-        duration=run_time,
-        perception=Perception(settings, seed=seed),
-        until=until,
+        duration=duration,
+        config=config,
+        people_file=people_file,
+        perception=perception,
         log_path=log_path,
-        metadata={"scenario": name, "robot": robot, "seed": seed, **setup.extras},
-        goal=setup.goal,
-        goal_tolerance=tolerance,
+        settle=settle,
+        safety_filter=safety_filter,
         on_tick=on_tick,
     )
     return simulation.run(progress)
@@ -349,5 +393,6 @@ __all__ = [
     "make_filter",
     "replay_window",
     "run_scenario",
+    "scenario_simulation",
     "shared_pedestrian_dir",
 ]
