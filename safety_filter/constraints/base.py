@@ -67,11 +67,6 @@ class Layout:
         return np.concatenate([[0], np.cumsum(self.blocks)[:-1]]).astype(int)
 
     @cached_property
-    def ends(self) -> NDArray[np.int_]:
-        """(B,) number of steps done at the end of each block (the check steps, 1..N)."""
-        return np.cumsum(self.blocks).astype(int)
-
-    @cached_property
     def n_commands(self) -> int:
         """Columns of U (B blocks x nu)."""
         return self.n_blocks * self.nu

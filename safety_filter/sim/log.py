@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -206,12 +206,6 @@ class RunLog:
             if track.engaged:
                 return track.id
         return None
-
-    def iter_people(self) -> Iterator[tuple[int, dict[str, Any]]]:
-        """(tick index, true person record) for every person in every tick."""
-        for k, tick in enumerate(self.ticks):
-            for person in tick["people"]:
-                yield k, person
 
 
 __all__ = ["LogWriter", "PersonTrack", "RunLog", "jsonable"]
