@@ -9,6 +9,7 @@ import socket
 import time
 
 import pytest
+from platform_helpers import drive, wait_for
 
 from platforms.base import VelocityLimits
 from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
@@ -21,23 +22,6 @@ pytestmark = pytest.mark.usefixtures("no_thread_left")
 def client(sim: SimulatedGo1, **kwargs) -> Go1:
     host, port = sim.address
     return Go1(host, port, 0, local_host="127.0.0.1", **kwargs)
-
-
-def drive(platform, command: Command, seconds: float, period: float = 0.02) -> None:
-    """Call send() like a filter at 50 Hz."""
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        platform.send(command)
-        time.sleep(period)
-
-
-def wait_for(predicate, timeout=2.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
 
 
 def assert_stopped(sim: SimulatedGo1) -> None:

@@ -6,6 +6,7 @@ import itertools
 import time
 
 import pytest
+from platform_helpers import wait_for
 
 from platforms.base import Fault, Feedback, Platform, VelocityLimits
 from safety_filter.exceptions import InvalidInputError, PlatformError
@@ -45,15 +46,6 @@ class FakeRobot(Platform):
 
     def _close_transport(self) -> None:
         self.transport_open = False
-
-
-def wait_for(predicate, timeout=2.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
 
 
 def test_limits_clamp_and_report():

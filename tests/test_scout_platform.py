@@ -8,6 +8,7 @@ import time
 import uuid
 
 import pytest
+from platform_helpers import drive, wait_for
 
 can = pytest.importorskip("can")
 
@@ -33,22 +34,6 @@ def raw(channel):
 
 def frame(arbitration_id: int, data: bytes) -> can.Message:
     return can.Message(arbitration_id=arbitration_id, data=data, is_extended_id=False)
-
-
-def drive(platform, command: Command, seconds: float, period: float = 0.02) -> None:
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        platform.send(command)
-        time.sleep(period)
-
-
-def wait_for(predicate, timeout=2.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
 
 
 def test_closed_loop_selects_can_control_and_moves(channel):
