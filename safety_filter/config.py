@@ -52,7 +52,8 @@ def _reject_unknown(cls: type, data: dict) -> None:
         raise ConfigError(f"unknown {cls.__name__} settings: {sorted(unknown)}")
 
 
-def _load_toml(path: str | Path) -> dict:
+def load_toml(path: str | Path) -> dict:
+    """The TOML file at ``path`` as a mapping (ConfigError when unreadable)."""
     try:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
@@ -251,7 +252,7 @@ class RobotProfile:
     @classmethod
     def from_toml(cls, path: str | Path) -> RobotProfile:
         """Read a profile from a TOML file (top-level keys or a [robot] table)."""
-        data = _load_toml(path)
+        data = load_toml(path)
         return cls.from_dict(data.get("robot", data))
 
     def to_dict(self) -> dict:
@@ -443,7 +444,7 @@ class FilterConfig:
     @classmethod
     def from_toml(cls, path: str | Path) -> FilterConfig:
         """Read a configuration written by :meth:`to_toml` (or by hand)."""
-        return cls.from_dict(_load_toml(path))
+        return cls.from_dict(load_toml(path))
 
     def to_toml(self, path: str | Path | None = None) -> str:
         """The configuration as TOML text; written to ``path`` when given."""

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config import PROFILES, FilterConfig, RobotProfile
+from ..config import PROFILES, FilterConfig, RobotProfile, load_toml
 from ..exceptions import ConfigError, SafetyFilterError
 from .cases import Case, SweepSettings, analytic_cases, closed_loop_cases
 from .settings import IsoSettings, Plant
@@ -39,19 +39,6 @@ class Context:
 
     targets: dict[str, Target]
     iso: IsoSettings
-
-
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """The TOML file at ``path`` as a mapping (ConfigError when unreadable)."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-    try:
-        with open(path, "rb") as handle:
-            return tomllib.load(handle)
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ConfigError(f"cannot read {path}: {err}") from err
 
 
 def default_plant(profile: RobotProfile) -> Plant:
@@ -82,7 +69,7 @@ def load_targets(
     verify: dict[str, Any] = {}
     data: dict[str, Any] = {}
     if config_path is not None:
-        data = read_toml(config_path)
+        data = load_toml(config_path)
         verify = dict(data.pop("verify", {}) or {})
     if "robot" in data:
         configs = [FilterConfig.from_dict(data)]
