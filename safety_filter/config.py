@@ -352,6 +352,9 @@ class FilterConfig:
         track_hold: how long [s] a person who vanished from the input is still considered,
             predicted with constant velocity (:mod:`~safety_filter.tracks`); None = the
             robot's t1 + t2; 0 = no hold.
+        native: the per-tick casadi functions as compiled C (:mod:`~safety_filter.native`):
+            "auto" (when a C compiler exists; compiled once per configuration and machine,
+            then cached), "off" (casadi's virtual machine), "require" (error if impossible).
     """
 
     robot: str | RobotProfile = "scout_mini"
@@ -365,6 +368,7 @@ class FilterConfig:
     time_limit: float = 0.02
     personalization: str | None = None
     track_hold: float | None = None
+    native: str = "auto"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -393,6 +397,10 @@ class FilterConfig:
                     "FilterConfig.blocks: positive step counts summing to horizon, the first 1"
                 )
             set_(self, "blocks", blocks)
+        from .native import MODES
+
+        if self.native not in MODES:
+            raise ConfigError(f"FilterConfig.native: expected one of {MODES}, got {self.native!r}")
         if not isinstance(self.solver, str):
             raise ConfigError(f"FilterConfig.solver: expected a backend name, got {self.solver!r}")
         set_(self, "time_limit", _check_number("FilterConfig", "time_limit", self.time_limit))
@@ -456,6 +464,8 @@ class FilterConfig:
             "solver": self.solver,
             "time_limit": self.time_limit,
             "personalization": self.personalization,
+            "track_hold": self.track_hold,
+            "native": self.native,
         }
         text = _toml_table("", top)
         text += "\n" + _toml_table("robot", self.profile.to_dict())

@@ -42,6 +42,11 @@ class SolverError(SafetyFilterError, RuntimeError):
     """A QP backend failed in a way that is not a normal 'infeasible' answer."""
 
 
+class NativeCodeError(SafetyFilterError, RuntimeError):
+    """A casadi function could not be compiled to native code or loaded (no compiler, a failed
+    compilation, a library that disagrees with casadi's virtual machine)."""
+
+
 class DomainWarning(UserWarning):
     """An input lies outside a model's validity domain and was clamped."""
 

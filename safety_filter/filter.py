@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from .config import FilterConfig, RobotProfile
 from .constraints import Layout, TickData
-from .constraints.braking import braking_excess
+from .constraints.braking import BrakingMonitor
 from .exceptions import SafetyFilterError
 from .prediction import Prediction
 from .proxemics.zones import ZONE_NAMES, zone_index
@@ -102,10 +102,13 @@ class SafetyFilter:
         self.profile: RobotProfile = cfg.profile
         self.params = cfg.proxemics
         self.blocks = cfg.blocks
-        self.prediction = Prediction(self.profile, self.params, self.blocks, cfg.dt, cfg.max_people)
+        self.prediction = Prediction(
+            self.profile, self.params, self.blocks, cfg.dt, cfg.max_people, cfg.native
+        )
         self.builder = QPBuilder(self.profile, cfg.weights, self.blocks, cfg.max_people)
         self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
         self.smoother = CommandSmoother(self.profile, cfg.dt)
+        self.monitor = BrakingMonitor(self.profile, cfg.max_people, cfg.native)
         self.tracks = TrackHold(cfg.track_hold)
         self.stop_model = None
         if cfg.personalization is not None:
@@ -254,9 +257,9 @@ class SafetyFilter:
         rows = self._hard_rows if problem.hard_rows is self.builder.hard_rows else problem.hard_rows
         residual = problem.G[rows] @ x
         residual -= problem.h[rows]
-        violation = max(
-            float(residual.max(initial=0.0)),
-            float(np.maximum(problem.lb - x, x - problem.ub).max()),
+        # np.max propagates NaN (Python's max may drop it)
+        violation = float(
+            np.max((residual.max(initial=0.0), (problem.lb - x).max(), (x - problem.ub).max()))
         )
         if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
             return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
@@ -280,8 +283,10 @@ class SafetyFilter:
     ) -> FilterResult:
         """Smooth ``target``, check it with the braking monitor, scale down or stop if needed."""
         proposal = self.smoother.propose(target)
-        if data is not None and not self._passes(proposal, data, measured):
-            proposal, scale = self._scaled(target, data, measured)
+        if data is not None:
+            self.monitor.load(data)
+        if data is not None and not self._passes(proposal, measured):
+            proposal, scale = self._scaled(target, measured)
             if proposal is None:
                 reason = "braking monitor: no shaped command keeps the stopping distance"
                 return self._emergency(FilterStatus.STOP, reason, start, record)
@@ -291,11 +296,12 @@ class SafetyFilter:
         record["tick_time"] = time.perf_counter() - start
         return FilterResult(self._command(proposal.velocity), status, "", record)
 
-    def _passes(self, proposal: Proposal, data: TickData, measured) -> bool:
-        excess = braking_excess(data, proposal.velocity, proposal.acceleration, measured)
+    def _passes(self, proposal: Proposal, measured) -> bool:
+        """The loaded tick's braking monitor accepts ``proposal``."""
+        excess = self.monitor.excess(proposal.velocity, proposal.acceleration, measured)
         return bool(excess.max() <= MONITOR_TOLERANCE)
 
-    def _scaled(self, target, data: TickData, measured) -> tuple[Proposal | None, float]:
+    def _scaled(self, target, measured) -> tuple[Proposal | None, float]:
         """The largest scale of the translational target whose shaped command passes."""
 
         def shaped(scale: float) -> Proposal:
@@ -304,13 +310,13 @@ class SafetyFilter:
             return self.smoother.propose(scaled)
 
         best = shaped(0.0)
-        if not self._passes(best, data, measured):
+        if not self._passes(best, measured):
             return None, 0.0
         low, high, found = 0.0, 1.0, 0.0
         for _ in range(SCALE_STEPS):
             mid = (low + high) / 2
             candidate = shaped(mid)
-            if self._passes(candidate, data, measured):
+            if self._passes(candidate, measured):
                 low, best, found = mid, candidate, mid
             else:
                 high = mid
@@ -352,7 +358,12 @@ def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
 
 
 def _non_finite(problem: QPProblem) -> str:
-    """The names of the QP's arrays holding NaN or inf ("" when all are finite)."""
+    """The names of the QP's arrays holding NaN or inf ("" when all are finite).
+
+    Fast path: a sum is finite exactly when every term is (the entries are far below the
+    overflow threshold: |G| and |q| are O(1e3), |h| <= FILLER)."""
+    if math.isfinite(problem.q.sum() + problem.G.sum() + problem.h.sum()):
+        return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)
 

@@ -34,12 +34,11 @@ from .constraints import (
     fill_bounds,
     static_bounds,
 )
-from .constraints.base import speeding_up, translational_speed
+from .constraints.base import speeding_up, translational_speed, world_velocity
 from .constraints.braking import MAX_BRAKING_ROTATION
 from .prediction import Prediction
 from .proxemics.params import ProxemicParams
-from .proxemics.personalization import RubberSheet, comfortable_stop_distance
-from .proxemics.speed_field import motion_heading
+from .proxemics.personalization import RubberSheet, stop_distance_terms
 from .qp_problem import QPProblem
 from .stopping import rotation_during_stop
 from .types import Person
@@ -48,16 +47,17 @@ from .types import Person
 _FAR = 1e3
 
 
-def engaged_stop_distance(
+def engaged_stop_terms(
     person: Person,
     robot_position: NDArray[np.float64],
-    d_safety: float,
     params: ProxemicParams,
     model: RubberSheet | None = None,
-) -> float:
-    """Where the robot stops for the engaged ``person`` [m, reference point to centroid]:
-    the rubber-sheet comfortable distance when the person's attributes allow it (or ``model``),
-    else the middle of the physical-interaction zone; never inside ``d_safety`` [m].
+) -> tuple[float, float]:
+    """Where the robot stops for the engaged ``person``, as (offset [m], factor [1]) of
+    :func:`~.proxemics.personalization.stop_distance_terms`: the rubber-sheet comfortable
+    distance when the person's attributes allow it (or ``model``), else the middle of the
+    physical-interaction zone (reference point to centroid). The per-tick function applies it
+    to the safety distance and never stops inside it (:mod:`.prediction`).
 
     The robot's bearing is taken in the person's facing frame: their body heading, else their
     motion heading, else the person is assumed to face the robot (bearing 0).
@@ -68,7 +68,7 @@ def engaged_stop_distance(
     if facing is None and person.speed > params.heading_speed_threshold:
         facing = math.atan2(person.velocity[1], person.velocity[0])
     bearing = 0.0 if facing is None else math.atan2(dy, dx) - facing
-    return comfortable_stop_distance(person, bearing, d_safety, model=model, phi=params.phi)
+    return stop_distance_terms(person, bearing, model=model, phi=params.phi)
 
 
 def prepare_tick(
@@ -140,49 +140,30 @@ def prepare_tick(
     if used == 0:
         return None, []
 
-    # --- one casadi call: people now, rollout, half-planes, distances, speed field ----------
+    # --- one casadi call: people now, rollout, half-planes, distances, speed field, braking
     picked = table[chosen]
-    heading = motion_heading(picked[:, 2:4], picked[:, 4], params)
-    defined = np.isfinite(heading)
+    body = np.isfinite(picked[:, 4])  # a body heading is given
     persons = prediction.persons  # the function's input buffer, rewritten in full
     persons[:, 0:2] = p0 + _FAR
     persons[:, 2:] = 0.0
     persons[:, 6] = params.r_p
     persons[:used, 0:4] = picked[:, 0:4]
-    persons[:used, 4] = defined
-    persons[:used, 5] = np.where(defined, heading, 0.0)
+    persons[:used, 4] = body
+    persons[:used, 5] = np.where(body, picked[:, 4], 0.0)
     persons[:used, 6] = r_min[chosen]
     persons[:used, 7] = 1.0
-    prediction.evaluate(state, linearization, None, rotation)
+    for slot in np.flatnonzero(picked[:, 6] > 0.5):
+        terms = engaged_stop_terms(people[chosen[slot]], p0, params, stop_model)
+        persons[slot, 8:11] = (1.0, *terms)
+    speed_bound = min(profile.max_speed, max(nominal_speed, speed_now))
+    brake_accel = speeding_up(command, accel, profile)
+    robot_velocity = world_velocity(command, float(state[2]), profile)
+    motion = (rotation, speed_bound, brake_accel, robot_velocity[0], robot_velocity[1])
+    prediction.evaluate(state, linearization, None, motion)
     active = prediction.considered > 0.5
     if not active.any():
         return None, []
-    engaged = np.zeros(K, dtype=bool)
-    engaged[:used] = picked[:, 6] > 0.5
-    engaged &= active
-    position = persons[:, 0:2].copy()
-    velocity = persons[:, 2:4].copy()
-    distance = prediction.distance_now
-    d_safety = prediction.d_safety_now
-    required = prediction.required_now
-    target = None
-    if engaged.any():
-        target = required.copy()
-        for slot in np.flatnonzero(engaged):
-            person = people[chosen[slot]]
-            stop = engaged_stop_distance(person, p0, float(d_safety[slot]), params, stop_model)
-            target[slot] = max(stop, required[slot])
-        required = np.where(engaged, target, required)
-    margin = np.where(active, distance - required, _FAR)
-    towards_robot = (p0 - position) / np.maximum(distance, 1e-9)[:, None]
-    towards = velocity[:, 0] * towards_robot[:, 0] + velocity[:, 1] * towards_robot[:, 1]
-    closing = np.where(active, np.maximum(towards, 0.0), 0.0)
-    required_pred = prediction.required
-    if target is not None:
-        required_pred = np.where(
-            engaged[:, None], np.maximum(required_pred, target[:, None]), required_pred
-        )
-    check_times = prediction.check_times
+    engaged = (persons[:, 8] > 0.5) & active
     data = TickData(
         profile=profile,
         params=params,
@@ -194,27 +175,29 @@ def prepare_tick(
         linearization=linearization,
         positions=prediction.positions,
         jacobian=prediction.jacobian,
-        normal_coeff=prediction.coeff,
         normal_offset=prediction.offset,
-        check_times=check_times,
+        check_times=prediction.check_times,
         active=active,
         engaged=engaged,
-        person_position=position,
-        person_velocity=velocity,
-        distance=distance,
+        person_position=persons[:, 0:2].copy(),
+        person_velocity=persons[:, 2:4].copy(),
+        distance=prediction.distance_now,
         bearing=prediction.bearing_now,
-        d_safety=d_safety,
-        required=required,
-        margin=margin,
-        closing=closing,
-        required_pred=required_pred,
+        d_safety=prediction.d_safety_now,
+        required=prediction.required_now,
+        margin=prediction.margin,
+        closing=prediction.closing,
+        required_pred=prediction.required,
         d_safety_pred=prediction.d_safety,
         field_value=prediction.field,
         field_jacobian=prediction.field_jac,
-        speed_bound=min(profile.max_speed, max(nominal_speed, speed_now)),
+        rows=prediction.rows,
+        braking_people=prediction.braking_people,
+        speed_bound=speed_bound,
         yaw_bound=yaw_bound,
         rotation=rotation,
-        brake_accel=speeding_up(command, accel, profile),
+        brake_accel=brake_accel,
+        robot_velocity=robot_velocity,
     )
     return data, chosen.tolist()
 
@@ -302,6 +285,6 @@ class QPBuilder:
 
 __all__ = [
     "QPBuilder",
-    "engaged_stop_distance",
+    "engaged_stop_terms",
     "prepare_tick",
 ]

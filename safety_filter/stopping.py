@@ -18,12 +18,28 @@ a_b/j_b, since c'/a_b + a_b/j_b bounds the jerk-limited stop time from c' at zer
 from __future__ import annotations
 
 import math
+from typing import Any, NamedTuple
 
+import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
 
 from .exceptions import InvalidInputError
+
+
+class Arithmetic(NamedTuple):
+    """The elementwise maximum and square root the closed-form bounds are written with, so one
+    formula serves numpy arrays (offline, tests) and casadi expressions (the per-tick function
+    of :mod:`~safety_filter.prediction`)."""
+
+    maximum: Any
+    sqrt: Any
+    asarray: Any
+
+
+NUMPY = Arithmetic(np.maximum, np.sqrt, lambda value: np.asarray(value, dtype=float))
+CASADI = Arithmetic(ca.fmax, ca.sqrt, lambda value: value)
 
 
 def _check_limits(decel: float, jerk: float, reaction_time: float) -> None:
@@ -110,6 +126,7 @@ def max_approach_speed(
     reaction_time: float = 0.0,
     accel: float = 0.0,
     closing: ArrayLike = 0.0,
+    arithmetic: Arithmetic = NUMPY,
 ):
     """Largest speed [m/s] towards an obstacle whose stopping bound fits in ``margin`` [m]
     while the obstacle closes in at ``closing`` v_h [m/s] (negative counts as 0).
@@ -117,16 +134,18 @@ def max_approach_speed(
     With L = T' + v_h / a_b: ``c_max(s) = a_b (-L + sqrt(L^2 + 2 max(s - v_h T_h, 0) / a_b))
     - max(a0, 0)^2 / (2 j_b)``, floored at 0: with no margin left the robot may only stand or
     move away. Vectorised over ``margin`` and ``closing``, no checks (hot path): the limits are
-    validated once by the robot profile.
+    validated once by the robot profile. ``arithmetic``: :data:`NUMPY`, or :data:`CASADI` for
+    symbolic arguments (``accel`` too may then be symbolic).
     """
-    ramp = max(accel, 0.0)
+    maximum, sqrt = arithmetic.maximum, arithmetic.sqrt
+    ramp = maximum(accel, 0.0)
     lead = reaction_time + ramp / jerk + decel / (2 * jerk)
-    v_h = np.maximum(closing, 0.0)
+    v_h = maximum(arithmetic.asarray(closing), 0.0)
     lead_h = lead + decel / (2 * jerk)  # T_h: reaction, ramp and the stop's jerk phases [s]
     span = lead + v_h / decel
-    s = np.maximum(np.asarray(margin, dtype=float) - v_h * lead_h, 0.0)
-    boosted = decel * (np.sqrt(span**2 + 2.0 * s / decel) - span)
-    return np.maximum(boosted - ramp**2 / (2 * jerk), 0.0)
+    s = maximum(arithmetic.asarray(margin) - v_h * lead_h, 0.0)
+    boosted = decel * (sqrt(span**2 + 2.0 * s / decel) - span)
+    return maximum(boosted - ramp**2 / (2 * jerk), 0.0)
 
 
 def oblique_approach_speed(
@@ -138,6 +157,7 @@ def oblique_approach_speed(
     reaction_time: float = 0.0,
     accel: float = 0.0,
     closing: ArrayLike = 0.0,
+    arithmetic: Arithmetic = NUMPY,
 ):
     """Largest approach speed [m/s] towards an obstacle for a robot slower than ``speed_bound``.
 
@@ -154,19 +174,27 @@ def oblique_approach_speed(
     An obstacle closing in at ``closing`` v_h [m/s] takes v_h (T_h + (V + a0^2/(2 j_b)) / a_b)
     out of s first (module docstring). It equals :func:`max_approach_speed` for a head-on
     approach at V = c_max(s). Vectorised over ``margin`` and ``closing``; floored at 0 (with no
-    margin left the robot may only stand or move away).
+    margin left the robot may only stand or move away). ``arithmetic`` as in
+    :func:`max_approach_speed`.
     """
-    ramp = max(accel, 0.0)
+    maximum = arithmetic.maximum
+    ramp = maximum(accel, 0.0)
     boost = ramp**2 / (2 * jerk)
     lead = reaction_time + ramp / jerk + decel / (2 * jerk)
-    v_h = np.maximum(closing, 0.0)
+    v_h = maximum(arithmetic.asarray(closing), 0.0)
     head_on = max_approach_speed(
-        margin, decel=decel, jerk=jerk, reaction_time=reaction_time, accel=accel, closing=v_h
+        margin,
+        decel=decel,
+        jerk=jerk,
+        reaction_time=reaction_time,
+        accel=accel,
+        closing=v_h,
+        arithmetic=arithmetic,
     )
-    speed = np.maximum(speed_bound, head_on) + boost
+    speed = maximum(speed_bound, head_on) + boost
     stop_time = lead + decel / (2 * jerk) + speed / decel  # T_h + v' / a_b [s]
-    s = np.maximum(np.asarray(margin, dtype=float) - v_h * stop_time, 0.0)
-    return np.maximum(s / (lead + speed / (2 * decel)) - boost, 0.0)
+    s = maximum(arithmetic.asarray(margin) - v_h * stop_time, 0.0)
+    return maximum(s / (lead + speed / (2 * decel)) - boost, 0.0)
 
 
 def rotation_during_stop(

@@ -1,9 +1,17 @@
-"""Shared fixtures."""
+"""Shared fixtures and settings.
 
+The suite runs the per-tick casadi functions in casadi's virtual machine: compiling each of
+the many configurations the tests build would take minutes (``SAFETY_FILTER_NATIVE=off``;
+tests/test_native.py compiles a small one). Subprocesses inherit the setting.
+"""
+
+import os
 import threading
 import time
 
 import pytest
+
+os.environ.setdefault("SAFETY_FILTER_NATIVE", "off")
 
 
 @pytest.fixture

@@ -192,7 +192,9 @@ def test_casadi_prediction_matches_the_proxemics_modules(name):
         for sign in (1, -1):
             moved = lin.copy()
             moved[j] += sign * eps
-            filt.prediction.evaluate(state, moved, filt.prediction.persons.copy(), data.rotation)
+            filt.prediction.evaluate(
+                state, moved, filt.prediction.persons.copy(), filt.prediction.motion.copy()
+            )
             values.append(filt.prediction.field.copy())
         np.testing.assert_allclose(
             data.field_jacobian[:, j], (values[0] - values[1]) / (2 * eps), atol=1e-6

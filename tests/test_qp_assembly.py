@@ -1,9 +1,10 @@
 """The optimised QP assembly equals the straightforward one on recorded closed-loop ticks.
 
-The reference below is the previous implementation of the cost vector, of the separation,
-comfort, speed-cap and braking rows and of the braking monitor (fresh arrays, ``np.where``
-masks), kept here only as a slow reference; speed-bound and acceleration rows are compared to
-their parts' own fill.
+The reference below is the previous numpy implementation of the cost vector, of the
+separation, comfort, speed-cap and braking rows and of the braking monitor (fresh arrays,
+``np.where`` masks), kept here only as a slow reference; speed-bound and acceleration rows are
+compared to their parts' own fill. The braking rows and the monitor are evaluated by casadi
+(same formulas, other operation order): they must agree to 1e-12, with the same filler rows.
 The ticks come from a closed loop through a seeded crowd with an engaged person, a person with
 a body heading and radius, and people walking up to the robot, for both robots.
 """
@@ -24,6 +25,7 @@ from safety_filter.constraints.braking import (
     braking_excess,
 )
 from safety_filter.constraints.speed_cap import SpeedCap
+from safety_filter.proxemics.personalization import comfortable_stop_distance
 from safety_filter.qp import QPBuilder
 from safety_filter.stopping import oblique_approach_speed, rotation_during_stop
 
@@ -92,10 +94,10 @@ def _reference_speed_cap(part: SpeedCap, data: TickData, G, h) -> None:
     )
 
 
-def _reference_sweep(data: TickData, speed: float):
+def _reference_sweep(data: TickData, speed: float, accel: float):
     profile = data.profile
     decel, jerk = profile.brake_deceleration, profile.brake_jerk
-    ramp = max(data.brake_accel, 0.0)
+    ramp = max(accel, 0.0)
     duration = profile.t1 + ramp / jerk + decel / jerk + (speed + ramp**2 / (2 * jerk)) / decel
     yaw = float(data.state[2])
     cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
@@ -112,7 +114,7 @@ def _reference_sweep(data: TickData, speed: float):
 
 
 def _reference_braking(part, data: TickData, G, h) -> None:
-    centre, sweep = _reference_sweep(data, data.speed_bound)
+    centre, sweep = _reference_sweep(data, data.speed_bound, data.brake_accel)
     half = np.minimum(data.rotation + sweep, MAX_BRAKING_ROTATION)[:, None]
     angles = centre[:, None] + half * np.array([-1.0, 1.0, 0.0])
     bound = braking_bound(data)
@@ -136,13 +138,14 @@ def _reference_excess(data: TickData, velocity, accel, measured) -> np.ndarray:
         jerk=profile.emergency_jerk[yaw],
         reaction_time=profile.t1,
     )
+    start_accel = speeding_up(velocity, accel, profile)
     bound = oblique_approach_speed(
         data.margin,
         speed,
         decel=profile.brake_deceleration,
         jerk=profile.brake_jerk,
         reaction_time=profile.t1,
-        accel=speeding_up(velocity, accel, profile),
+        accel=start_accel,
         closing=data.closing,
     )
     direction = (
@@ -150,10 +153,45 @@ def _reference_excess(data: TickData, velocity, accel, measured) -> np.ndarray:
         if profile.nu == 3
         else (0.0 if velocity[0] >= 0 else math.pi)
     )
-    centre, sweep = _reference_sweep(data, speed)
+    centre, sweep = _reference_sweep(data, speed, start_accel)
     gap = np.abs((centre - direction + math.pi) % (2 * math.pi) - math.pi)
     approach = speed * np.cos(np.minimum(np.maximum(gap - dpsi - sweep, 0.0), math.pi))
     return np.where(data.active, approach - bound, -np.inf)
+
+
+def _reference_people(filt: SafetyFilter, data: TickData, people: list[Person], chosen):
+    """margin, closing and required distance now as the previous numpy code formed them (the
+    engaged person's target from comfortable_stop_distance)."""
+    p0 = data.state[:2]
+    required = data.required.copy()
+    for slot, index in enumerate(chosen):
+        if data.engaged[slot]:
+            person = people[index]
+            dx, dy = p0[0] - person.position[0], p0[1] - person.position[1]
+            facing = person.heading
+            if facing is None and person.speed > data.params.heading_speed_threshold:
+                facing = math.atan2(person.velocity[1], person.velocity[0])
+            bearing = 0.0 if facing is None else math.atan2(dy, dx) - facing
+            stop = comfortable_stop_distance(
+                person, bearing, float(data.d_safety[slot]), phi=data.params.phi
+            )
+            # footprint support towards the person over the allowed turn (sampled)
+            corners = np.asarray(data.profile.footprint_corners)
+            turn = data.bearing[slot] + np.linspace(-data.rotation, data.rotation, 2001)
+            support = np.max(corners[:, :1] * np.cos(turn) + corners[:, 1:] * np.sin(turn))
+            plain = data.d_safety[slot] + max(support - data.params.robot_size, 0.0)
+            required[slot] = max(stop, plain)
+    towards = p0 - data.person_position
+    towards /= np.maximum(data.distance, 1e-9)[:, None]
+    closing = np.maximum(np.sum(data.person_velocity * towards, axis=1), 0.0)
+    closing = np.where(data.active, closing, 0.0)
+    margin = np.where(data.active, data.distance - data.required, 1e3)
+    return required, margin, closing
+
+
+def _assert_same(actual, expected, message: str) -> None:
+    np.testing.assert_array_equal(actual == FILLER, expected == FILLER, err_msg=message)
+    np.testing.assert_allclose(actual, expected, rtol=1e-12, atol=1e-12, err_msg=message)
 
 
 REFERENCE = {
@@ -175,7 +213,8 @@ def test_assembly_equals_reference_on_recorded_ticks(robot):
         world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
         state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
         nominal = Command(0.9, 0.0, 0.4 * math.sin(0.1 * tick))
-        result = filt.step(nominal, state, _crowd(tick, dt), t=tick * dt)
+        people = _crowd(tick, dt)
+        result = filt.step(nominal, state, people, t=tick * dt)
         command = result.command
         pose += dt * np.array([world[0], world[1], command.wz])
         record = result._record
@@ -185,20 +224,25 @@ def test_assembly_equals_reference_on_recorded_ticks(robot):
         compared += 1
         engaged_ticks += bool(data.engaged.any())
         np.testing.assert_array_equal(problem.q, _reference_q(builder, data))
+        required, margin, closing = _reference_people(filt, data, people, record["chosen"])
+        _assert_same(data.margin, margin, "margin")
+        _assert_same(data.closing, closing, "closing")
+        engaged = data.engaged
+        np.testing.assert_allclose(data.required[engaged], required[engaged], atol=1e-4)
         sent, accel = filt.smoother.velocity, filt.smoother.acceleration
         for velocity in (sent, -0.5 * sent, data.nominal, np.zeros_like(sent)):
-            np.testing.assert_array_equal(
+            _assert_same(
                 braking_excess(data, velocity, accel, sent),
                 _reference_excess(data, velocity, accel, sent),
-                err_msg="braking monitor",
+                "braking monitor",
             )
         for part in builder.parts:
             rows = builder.slices[part.name]
             G = np.full((part.rows(), builder.layout.n), np.nan)
             h = np.full(part.rows(), np.nan)
             REFERENCE.get(part.name, type(part).fill)(part, data, G, h)
-            np.testing.assert_array_equal(problem.G[rows], G, err_msg=part.name)
-            np.testing.assert_array_equal(problem.h[rows], h, err_msg=part.name)
+            _assert_same(problem.G[rows], G, part.name)
+            _assert_same(problem.h[rows], h, part.name)
             if part.name == "separation":
                 dropped_rows += int(np.sum(h == FILLER))
     assert compared > TICKS // 2

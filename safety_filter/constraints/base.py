@@ -107,8 +107,6 @@ class TickData:
         linearization: (B, nu) the block commands the model is linearised around.
         positions: (B, 2) predicted positions at the check steps (block ends) [m].
         jacobian: (B, 2, B*nu) d positions / d U there [s].
-        normal_coeff: (K, B, B*nu) n_ik^T J_k, n_ik the unit vector from person i's predicted
-            position to the robot's predicted position at check k [s].
         normal_offset: (K, B) n_ik . (offset_k - q_ik) [m].
         check_times: (B,) time of each check step from now [s].
         active: (K,) slot holds a considered person. engaged: (K,) the interaction target.
@@ -125,13 +123,18 @@ class TickData:
         d_safety_pred: (K, B) safety distance at the check steps [m].
         field_value: (B,) speed-limit field where each block starts [m/s].
         field_jacobian: (B, B*nu) its derivative with respect to U (grad f . J) [1].
+        rows: per part evaluated by the per-tick casadi function (braking, separation,
+            comfort, speed_cap): (command coefficients (rows, B*nu), for comfort with one more
+            column, the slack's; right-hand sides (rows,)).
+        braking_people: (8, K) what the braking monitor reads (:mod:`.braking`).
         speed_bound: V, the largest translational speed u_0 may have [m/s].
         yaw_bound: the largest |yaw rate| u_0 may have [rad/s].
         rotation: heading change the braking rows allow for while stopping [rad].
         brake_accel: acceleration towards the people assumed at the start of a stop [m/s^2].
+        robot_velocity: (2,) world-frame translational velocity of the executed command [m/s].
 
-    Derived on access: :attr:`offset`, :attr:`predicted` (not needed to build the QP),
-    :attr:`relative`, :attr:`robot_velocity` (shared by the braking rows and the monitor).
+    Derived on access (not needed to build the QP): :attr:`offset`, :attr:`predicted`,
+    :attr:`normal_coeff`, :attr:`relative`.
     """
 
     profile: RobotProfile
@@ -144,7 +147,6 @@ class TickData:
     linearization: NDArray[np.float64]
     positions: NDArray[np.float64]
     jacobian: NDArray[np.float64]
-    normal_coeff: NDArray[np.float64]
     normal_offset: NDArray[np.float64]
     check_times: NDArray[np.float64]
     active: NDArray[np.bool_]
@@ -161,10 +163,13 @@ class TickData:
     d_safety_pred: NDArray[np.float64]
     field_value: NDArray[np.float64]
     field_jacobian: NDArray[np.float64]
+    rows: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
+    braking_people: NDArray[np.float64]
     speed_bound: float
     yaw_bound: float
     rotation: float
     brake_accel: float
+    robot_velocity: tuple[float, float]
 
     @cached_property
     def offset(self) -> NDArray[np.float64]:
@@ -177,13 +182,13 @@ class TickData:
         return self.person_position - self.state[:2]
 
     @cached_property
-    def robot_velocity(self) -> NDArray[np.float64]:
-        """(2,) world-frame translational velocity of the executed command [m/s]."""
-        yaw = float(self.state[2])
-        cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
-        vx = float(self.command[0])
-        vy = float(self.command[1]) if self.profile.nu == 3 else 0.0
-        return np.array([cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy])
+    def normal_coeff(self) -> NDArray[np.float64]:
+        """(K, B, B*nu) n_ik^T J_k, n_ik the unit vector from person i's predicted position to
+        the robot's predicted position at check k [s] (numpy; the per-tick casadi function
+        forms the rows from the same quantity)."""
+        away = self.positions[None, :, :] - self.predicted
+        away /= np.maximum(np.linalg.norm(away, axis=2, keepdims=True), 1e-9)
+        return np.einsum("kbi,bij->kbj", away, self.jacobian)
 
     @cached_property
     def predicted(self) -> NDArray[np.float64]:
@@ -230,6 +235,17 @@ def start_dependency(layout: Layout) -> NDArray[np.bool_]:
     blocks = np.arange(layout.n_blocks)
     column_block = np.repeat(blocks, layout.nu)
     return column_block[None, :] < blocks[:, None]
+
+
+def world_velocity(
+    command: NDArray[np.float64], yaw: float, profile: RobotProfile
+) -> tuple[float, float]:
+    """World-frame translational velocity [m/s] of a body-frame command (nu,) at heading
+    ``yaw`` [rad]."""
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    vx = float(command[0])
+    vy = float(command[1]) if profile.nu == 3 else 0.0
+    return (cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy)
 
 
 def translational_speed(command: NDArray[np.float64], profile: RobotProfile) -> float:

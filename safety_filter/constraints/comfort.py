@@ -17,14 +17,28 @@ The engaged person (the robot is to reach them) has no comfort rows.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
 from .base import FILLER, ConstraintPart, TickData, check_dependency
 
 
+def comfort_row(coeff, offset, d_safety, required, distance_now, keep, phi: float):
+    """One comfort row (casadi): command coefficients, slack coefficient and right-hand side of
+    ``-coeff . U - tau <= offset - R`` (filler when ``keep`` is false: not considered, or the
+    engaged person); ``required`` - ``d_safety`` is the footprint beyond robot_size [m]."""
+    radius = ca.fmin(d_safety * phi**2 + (required - d_safety), distance_now)
+    return (
+        ca.if_else(keep, -coeff, 0.0),
+        ca.if_else(keep, -1.0, 0.0),
+        ca.if_else(keep, offset - radius, FILLER),
+    )
+
+
 class Comfort(ConstraintPart):
-    """K x B rows, person-major, one shared slack."""
+    """K x B rows, person-major, one shared slack, evaluated by the per-tick casadi function
+    (:func:`comfort_row`)."""
 
     name = "comfort"
     hard = False
@@ -42,16 +56,7 @@ class Comfort(ConstraintPart):
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
         lay = self.layout
         n_cmd = lay.n_commands
-        block = G.reshape(lay.people, lay.n_blocks, lay.n)
-        footprint = data.required_pred - data.d_safety_pred
-        radius = data.d_safety_pred * data.params.phi**2 + footprint
-        radius = np.minimum(radius, data.distance[:, None])
-        rhs = data.normal_offset - radius
-        drop = ~(data.active & ~data.engaged)  # (K,) people without comfort rows
-        np.negative(data.normal_coeff, out=block[:, :, :n_cmd])
-        block[:, :, n_cmd:] = 0.0
-        block[:, :, lay.comfort_slack.start] = -1.0
-        block[drop] = 0.0
-        rows = h.reshape(lay.people, lay.n_blocks)
-        rows[:] = rhs
-        rows[drop] = FILLER
+        commands, h[:] = data.rows[self.name]
+        G[:, :n_cmd] = commands[:, :n_cmd]
+        G[:, n_cmd:] = 0.0
+        G[:, lay.comfort_slack.start] = commands[:, n_cmd]

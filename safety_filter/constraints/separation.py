@@ -14,14 +14,32 @@ reach within the horizon.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from ..config import RobotProfile
 from .base import FILLER, ConstraintPart, TickData, check_dependency
 
 
+def reaches(profile: RobotProfile, considered, margin, person_speed, horizon_time: float):
+    """Whether the robot and the person can close ``margin`` [m] within the horizon (casadi
+    0/1): a considered person outside the required distance and near enough for rows."""
+    reach = (profile.max_speed + person_speed) * horizon_time
+    return ca.logic_and(considered > 0.5, ca.logic_and(margin > 0, margin < reach))
+
+
+def separation_row(coeff, offset, required, keep):
+    """One half-plane row (casadi) on the commands: ``-coeff . U <= offset - required``, filler
+    when the person is not kept (:func:`reaches`) or standing still already violates it."""
+    rhs = offset - required
+    use = ca.logic_and(keep, rhs >= 0.0)
+    return ca.if_else(use, -coeff, 0.0), ca.if_else(use, rhs, FILLER)
+
+
 class Separation(ConstraintPart):
-    """K x B rows: person-major (row i*B + c is person i at the end of block c)."""
+    """K x B rows: person-major (row i*B + c is person i at the end of block c), evaluated by
+    the per-tick casadi function (:func:`separation_row`)."""
 
     name = "separation"
     hard = True
@@ -36,17 +54,6 @@ class Separation(ConstraintPart):
         return mask
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        lay = self.layout
-        n_cmd = lay.n_commands
-        coeff = data.normal_coeff  # (K, B, B*nu)
-        rhs = data.normal_offset - data.required_pred
-        horizon_time = lay.horizon * data.dt
-        speed = np.hypot(data.person_velocity[:, 0], data.person_velocity[:, 1])
-        reach = (data.profile.max_speed + speed) * horizon_time
-        keep = data.active & (data.margin > 0) & (data.margin < reach)
-        drop = ~(keep[:, None] & (rhs >= 0.0)).reshape(-1)
-        np.negative(coeff.reshape(-1, n_cmd), out=G[:, :n_cmd])
+        n_cmd = self.layout.n_commands
+        G[:, :n_cmd], h[:] = data.rows[self.name]
         G[:, n_cmd:] = 0.0
-        G[drop] = 0.0
-        h[:] = rhs.reshape(-1)
-        h[drop] = FILLER

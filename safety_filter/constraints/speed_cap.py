@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -56,13 +57,18 @@ class SpeedCap(ConstraintPart):
         mask[:, :, : lay.n_commands] |= start_dependency(lay)[:, None, :]
         return mask.reshape(self.rows(), lay.n)
 
+    def expressions(self, field, field_jacobian, linearization):
+        """The rows (casadi) from the field (B,) where each block starts, its Jacobian
+        (B, B*nu) and the linearisation commands (B*nu,): command coefficients (rows, B*nu)
+        and right-hand sides (rows,), block-major."""
+        n_cmd = self.layout.n_commands
+        static = ca.DM(self._static[:, :, :n_cmd].reshape(self.rows(), n_cmd))
+        grad_j = self.shrink * field_jacobian
+        rhs = self.shrink * field - ca.mtimes(grad_j, linearization)
+        repeat = np.repeat(np.arange(self.layout.n_blocks), self.per_step).tolist()
+        return static - grad_j[repeat, :], rhs[repeat]
+
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        lay = self.layout
-        n_cmd = lay.n_commands
-        block = G.reshape(lay.n_blocks, self.per_step, lay.n)
-        block[:] = self._static
-        grad_j = self.shrink * data.field_jacobian  # (B, B*nu)
-        block[:, :, :n_cmd] -= grad_j[:, None, :]
-        ubar = data.linearization.reshape(-1)
-        rhs = self.shrink * data.field_value - grad_j @ ubar
-        h.reshape(lay.n_blocks, self.per_step)[:] = rhs[:, None]
+        n_cmd = self.layout.n_commands
+        G[:, :n_cmd], h[:] = data.rows[self.name]
+        G[:, n_cmd:] = self._static[:, :, n_cmd:].reshape(self.rows(), -1)

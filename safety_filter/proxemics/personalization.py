@@ -528,20 +528,48 @@ def _table_row(features: tuple[str, ...], group: str) -> RubberSheet:
     return _ROW_CACHE[key]
 
 
+#: Clearance the comfortable stop distance keeps beyond the safety distance by default [m].
+STOP_CLEARANCE = 0.05
+
+
+def stop_distance_terms(
+    person: Person,
+    robot_bearing: float,
+    *,
+    model: RubberSheet | None = None,
+    phi: float = GOLDEN_RATIO,
+) -> tuple[float, float]:
+    """The preferred stop distance for an engaged ``person`` as ``offset + factor * d_safety``:
+    (rubber-sheet prediction [m], 0) when a row applies (``model``, else :func:`select_model`),
+    else (0, (1 + phi) / 2), the middle of the physical-interaction zone.
+
+    Split from :func:`comfortable_stop_distance` so the filter's per-tick casadi function can
+    apply it to the safety distance it computes. ``robot_bearing`` as there [rad].
+    """
+    if not (math.isfinite(phi) and phi > 1.0):
+        raise InvalidInputError("phi", f"must be finite and > 1, got {phi}")
+    row = model if model is not None else select_model(person)
+    if row is None:
+        bearing_to_theta(robot_bearing)  # validates the bearing on every path
+        return 0.0, (1.0 + phi) / 2.0
+    return row.predict_for(person, robot_bearing), 0.0
+
+
 def comfortable_stop_distance(
     person: Person,
     robot_bearing: float,
     d_safety: float,
     *,
     model: RubberSheet | None = None,
-    margin: float = 0.05,
+    margin: float = STOP_CLEARANCE,
     phi: float = GOLDEN_RATIO,
 ) -> float:
     """Distance [m] at which the robot should stop in front of an engaged ``person``.
 
     The rubber-sheet prediction (``model``, else :func:`select_model`) when one applies to the
     person's attributes; otherwise the middle of the physical-interaction zone,
-    ``d_safety * (1 + phi) / 2``. Never below ``d_safety + margin``.
+    ``d_safety * (1 + phi) / 2`` (:func:`stop_distance_terms`). Never below
+    ``d_safety + margin``.
 
     Args:
         person: the person to approach (height_cm, age, gender used when known).
@@ -554,15 +582,8 @@ def comfortable_stop_distance(
     for name, value in (("d_safety", d_safety), ("margin", margin)):
         if not (math.isfinite(value) and value >= 0.0):
             raise InvalidInputError(name, f"must be finite and >= 0, got {value}")
-    if not (math.isfinite(phi) and phi > 1.0):
-        raise InvalidInputError("phi", f"must be finite and > 1, got {phi}")
-    row = model if model is not None else select_model(person)
-    if row is None:
-        bearing_to_theta(robot_bearing)  # validates the bearing on every path
-        preferred = d_safety * (1.0 + phi) / 2.0
-    else:
-        preferred = row.predict_for(person, robot_bearing)
-    return max(preferred, d_safety + margin)
+    offset, factor = stop_distance_terms(person, robot_bearing, model=model, phi=phi)
+    return max(offset + factor * d_safety, d_safety + margin)
 
 
 __all__ = [
@@ -571,6 +592,7 @@ __all__ = [
     "IMPLAUSIBLE_FRACTION_LIMIT",
     "MEASURABLE_RANGE_CM",
     "PAPER_DOMAIN",
+    "STOP_CLEARANCE",
     "FitReport",
     "RubberSheet",
     "bearing_to_theta",
@@ -579,6 +601,7 @@ __all__ = [
     "r_squared",
     "rmse",
     "select_model",
+    "stop_distance_terms",
     "table_rows",
     "term_names",
 ]
