@@ -230,6 +230,9 @@ class QPBuilder:
         for part in self.parts:
             self.hard_rows[self.slices[part.name]] = part.hard
         self.pattern = np.vstack([part.pattern() for part in self.parts])
+        # every tick starts from the parts' static entries (one copy) and fills the rest
+        self._G = np.vstack([part.static()[0] for part in self.parts])
+        self._h = np.concatenate([part.static()[1] for part in self.parts])
         self.P, track = self._hessian()
         self._bounds = static_bounds(self.layout, profile)
         # q = [-2 L_b W u_nom per block, slack penalties]: the tick only rewrites the first part
@@ -271,8 +274,8 @@ class QPBuilder:
         lay = self.layout
         q = self._q.copy()
         q[: lay.n_commands] = self._track_gradient * data.nominal[self._column_axis]
-        G = np.empty((self.m, lay.n))
-        h = np.empty(self.m)
+        G = self._G.copy()
+        h = self._h.copy()
         for part in self.parts:
             rows = self.slices[part.name]
             part.fill(data, G[rows], h[rows])

@@ -238,9 +238,13 @@ def test_assembly_equals_reference_on_recorded_ticks(robot):
             )
         for part in builder.parts:
             rows = builder.slices[part.name]
-            G = np.full((part.rows(), builder.layout.n), np.nan)
-            h = np.full(part.rows(), np.nan)
-            REFERENCE.get(part.name, type(part).fill)(part, data, G, h)
+            if part.name in REFERENCE:
+                G = np.full((part.rows(), builder.layout.n), np.nan)
+                h = np.full(part.rows(), np.nan)
+                REFERENCE[part.name](part, data, G, h)
+            else:
+                G, h = part.static()
+                part.fill(data, G, h)
             _assert_same(problem.G[rows], G, part.name)
             _assert_same(problem.h[rows], h, part.name)
             if part.name == "separation":

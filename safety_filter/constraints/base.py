@@ -201,7 +201,8 @@ class ConstraintPart:
     """A block of rows of G x <= h with a fixed shape.
 
     Subclasses set ``name``, ``hard`` (safety row, never relaxed by a slack) and implement
-    :meth:`rows`, :meth:`pattern` (structural non-zeros, for sparse backends) and :meth:`fill`.
+    :meth:`rows`, :meth:`pattern` (structural non-zeros, for sparse backends), :meth:`fill` and,
+    when some entries never change, :meth:`static`.
     """
 
     name: str = ""
@@ -218,8 +219,14 @@ class ConstraintPart:
         """(rows, n) mask of the entries that may be non-zero."""
         raise NotImplementedError
 
+    def static(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The block's entries that are the same every tick, (rows, n) and (rows,); zeros by
+        default. The builder starts each tick's block from them."""
+        return np.zeros((self.rows(), self.layout.n)), np.zeros(self.rows())
+
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        """Write this tick's values into the views ``G`` (rows, n) and ``h`` (rows,)."""
+        """Write this tick's values into the views ``G`` (rows, n) and ``h`` (rows,), which
+        hold :meth:`static` on entry."""
         raise NotImplementedError
 
 

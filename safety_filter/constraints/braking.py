@@ -247,6 +247,4 @@ class Braking(ConstraintPart):
         return mask
 
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        n_cmd = self.layout.n_commands
-        G[:, :n_cmd], h[:] = data.rows[self.name]
-        G[:, n_cmd:] = 0.0
+        G[:, : self.layout.n_commands], h[:] = data.rows[self.name]

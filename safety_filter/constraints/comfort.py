@@ -58,5 +58,4 @@ class Comfort(ConstraintPart):
         n_cmd = lay.n_commands
         commands, h[:] = data.rows[self.name]
         G[:, :n_cmd] = commands[:, :n_cmd]
-        G[:, n_cmd:] = 0.0
         G[:, lay.comfort_slack.start] = commands[:, n_cmd]

@@ -80,8 +80,10 @@ class Acceleration(ConstraintPart):
     def pattern(self) -> NDArray[np.bool_]:
         return self._fixed != 0.0
 
+    def static(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return self._fixed.copy(), np.zeros(self.rows())
+
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        G[:] = self._fixed
         key = (data.dt, data.profile.max_acceleration)
         if self._rhs is None or self._rhs[:2] != key:
             lengths = np.asarray(self.layout.blocks, dtype=float)
@@ -110,9 +112,10 @@ class SpeedBound(ConstraintPart):
         mask[:, :2] = self.layout.nu == 3
         return mask
 
+    def static(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        G = np.zeros((self.rows(), self.layout.n))
+        G[:, :2] = self.directions[: self.rows()]
+        return G, np.zeros(self.rows())
+
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        if self.rows() == 0:
-            return
-        G[:] = 0.0
-        G[:, :2] = self.directions
         h[:] = data.speed_bound * math.cos(math.pi / OCTAGON)

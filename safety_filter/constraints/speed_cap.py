@@ -68,7 +68,8 @@ class SpeedCap(ConstraintPart):
         repeat = np.repeat(np.arange(self.layout.n_blocks), self.per_step).tolist()
         return static - grad_j[repeat, :], rhs[repeat]
 
+    def static(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return self._static.reshape(self.rows(), self.layout.n).copy(), np.zeros(self.rows())
+
     def fill(self, data: TickData, G: NDArray[np.float64], h: NDArray[np.float64]) -> None:
-        n_cmd = self.layout.n_commands
-        G[:, :n_cmd], h[:] = data.rows[self.name]
-        G[:, n_cmd:] = self._static[:, :, n_cmd:].reshape(self.rows(), -1)
+        G[:, : self.layout.n_commands], h[:] = data.rows[self.name]
