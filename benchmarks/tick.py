@@ -2,6 +2,7 @@
 
     python benchmarks/tick.py                       # default backend, both robots
     python benchmarks/tick.py --solvers daqp osqp qpsolvers:quadprog --samples 2000
+    python benchmarks/tick.py --native auto off     # compiled per-tick function vs casadi's VM
 
 Each case drives the robot through a seeded crowd scenario (people walking on straight lines
 around the robot's path, the robot commanded forward and turning gently) so the QP changes every
@@ -55,10 +56,13 @@ def crowd(count: int, tick: int, dt: float, rng_seed: int, center) -> list[Perso
     return [Person(i, tuple(position[i]), tuple(velocity[i])) for i in range(count)]
 
 
-def run_case(robot: str, solver: str, people: int, samples: int, warmup: int) -> dict:
+def run_case(
+    robot: str, solver: str, people: int, samples: int, warmup: int, native: str = "auto"
+) -> dict:
     """Closed loop: the robot moves with the filter's output (unicycle/holonomic kinematics)."""
-    config = FilterConfig(robot=robot, solver=solver)
-    filt = SafetyFilter(config)
+    config = FilterConfig(robot=robot, solver=solver, native=native)
+    filt = SafetyFilter(config)  # compiles the per-tick function first when needed (cached)
+    code = "native" if filt.prediction.function.class_name() == "External" else "vm"
     dt = config.dt
     times = np.empty(samples, dtype=np.int64)
     cpu = np.empty(samples, dtype=np.int64)
@@ -93,6 +97,7 @@ def run_case(robot: str, solver: str, people: int, samples: int, warmup: int) ->
         "build": float(np.median(parts[:, 0]) * 1e6),
         "solve": float(np.median(parts[:, 1]) * 1e6),
         "statuses": statuses,
+        "code": code,
     }
 
 
@@ -103,6 +108,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--people", nargs="+", type=int, default=[0, 1, 5, 20, 50])
     parser.add_argument("--samples", type=int, default=1000, help=">= 1000 for percentiles")
     parser.add_argument("--warmup", type=int, default=100)
+    parser.add_argument(
+        "--native",
+        nargs="+",
+        default=[FilterConfig().native],
+        choices=["auto", "off", "require"],
+        help="FilterConfig.native modes to time (the code column says what ran)",
+    )
     args = parser.parse_args(argv)
     if args.solvers == ["all"]:
         args.solvers = available_solvers()
@@ -110,19 +122,23 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# {machine}, Python {sys.version.split()[0]}, {_pin()}")
     print(f"# SafetyFilter.step, default N/K, {args.samples} samples after {args.warmup} warm-up")
     print("# wall: perf_counter_ns; cpu: thread_time_ns (excludes time the core was taken by")
-    print("# other processes); build/solve: medians of the step's own diagnostics")
-    header = f"{'robot':<11} {'solver':<20} {'people':>6} {'median_us':>10} {'p99_us':>9}"
+    print("# other processes); build/solve: medians of the step's own diagnostics;")
+    print("# code: the per-tick casadi function as compiled C (native) or casadi's VM (vm)")
+    header = f"{'robot':<11} {'solver':<20} {'code':<6} {'people':>6} {'median_us':>10}"
+    header += f" {'p99_us':>9}"
     print(
         f"{header} {'max_us':>9} {'cpu_med':>8} {'cpu_p99':>8} {'build':>7} {'solve':>7}  statuses"
     )
     for robot in args.robots:
         for solver in args.solvers:
-            for people in args.people:
-                row = run_case(robot, solver, people, args.samples, args.warmup)
-                cells = f"{robot:<11} {solver:<20} {people:>6} {row['median']:>10.1f}"
-                cells += f" {row['p99']:>9.1f} {row['max']:>9.1f} {row['cpu_median']:>8.1f}"
-                cells += f" {row['cpu_p99']:>8.1f} {row['build']:>7.1f} {row['solve']:>7.1f}"
-                print(f"{cells}  {row['statuses']}", flush=True)
+            for native in args.native:
+                for people in args.people:
+                    row = run_case(robot, solver, people, args.samples, args.warmup, native)
+                    cells = f"{robot:<11} {solver:<20} {row['code']:<6} {people:>6}"
+                    cells += f" {row['median']:>10.1f} {row['p99']:>9.1f} {row['max']:>9.1f}"
+                    cells += f" {row['cpu_median']:>8.1f} {row['cpu_p99']:>8.1f}"
+                    cells += f" {row['build']:>7.1f} {row['solve']:>7.1f}"
+                    print(f"{cells}  {row['statuses']}", flush=True)
     return 0
 
 

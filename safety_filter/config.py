@@ -169,17 +169,17 @@ class RobotProfile:
                 )
 
     # --- derived quantities (SI) -------------------------------------------------------------
-    @property
+    @cached_property
     def axes(self) -> tuple[str, ...]:
         """Command axes, e.g. ("vx", "wz")."""
         return AXES[self.kinematics]
 
-    @property
+    @cached_property
     def nu(self) -> int:
         """Number of command axes."""
         return len(self.axes)
 
-    @property
+    @cached_property
     def translational_axes(self) -> tuple[int, ...]:
         """Indices of the translational axes."""
         return (0,) if self.kinematics == "unicycle" else (0, 1)

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import ast
 import csv
 import importlib.util
 import json
@@ -177,3 +178,38 @@ def test_quick_run_numbers_are_sane(quick_run: Path):
         assert row["compared"] + row["failures"] > 0
         assert row["u0_gap_max"] >= 0.0
     assert math.isfinite(results["duration_s"])
+
+
+def test_tick_benchmark_prints_one_row_per_case(capsys):
+    """benchmarks/tick.py end to end on a few samples: a row per (robot, solver, code, people)
+    with positive timings and every tick accounted for in the statuses."""
+    tick = load("tick")
+    assert (
+        tick.main(
+            [
+                "--robots",
+                "scout_mini",
+                "--people",
+                "0",
+                "3",
+                "--samples",
+                "20",
+                "--warmup",
+                "2",
+                "--native",
+                "off",
+            ]
+        )
+        == 0
+    )
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line[:1] != "#"]
+    header, body = rows[0], rows[1:]
+    assert header[:4] == ["robot", "solver", "code", "people"]
+    assert [(r[0], r[2], r[3]) for r in body] == [
+        ("scout_mini", "vm", "0"),
+        ("scout_mini", "vm", "3"),
+    ]
+    for row in body:
+        assert float(row[4]) > 0 and float(row[5]) >= float(row[4])
+        statuses = ast.literal_eval(" ".join(row[11:]))  # the printed dict
+        assert sum(statuses.values()) == 20
