@@ -109,7 +109,7 @@ def _compiled(function: ca.Function) -> ca.Function:
         digest = hashlib.sha256(text + f"{cc} {' '.join(FLAGS)} {ca.__version__}".encode())
         library = directory / f"{name}-{digest.hexdigest()[:20]}.so"
         if not library.exists():
-            logger.warning(
+            logger.info(
                 "compiling %s to native code once (%d kB of C; cached in %s)",
                 name,
                 len(text) // 1024,

@@ -134,7 +134,7 @@ class TickData:
         robot_velocity: (2,) world-frame translational velocity of the executed command [m/s].
 
     Derived on access (not needed to build the QP): :attr:`offset`, :attr:`predicted`,
-    :attr:`normal_coeff`, :attr:`relative`.
+    :attr:`normal_coeff`.
     """
 
     profile: RobotProfile
@@ -175,11 +175,6 @@ class TickData:
     def offset(self) -> NDArray[np.float64]:
         """(B, 2) positions at U = 0 in the linear model: positions - jacobian @ U_bar [m]."""
         return self.positions - self.jacobian @ self.linearization.reshape(-1)
-
-    @cached_property
-    def relative(self) -> NDArray[np.float64]:
-        """(K, 2) person positions relative to the robot's reference point now [m]."""
-        return self.person_position - self.state[:2]
 
     @cached_property
     def normal_coeff(self) -> NDArray[np.float64]:

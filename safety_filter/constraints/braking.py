@@ -16,7 +16,8 @@ also changes their bearing while it reacts and stops (one overtaking close besid
 behind to ahead): :func:`bearing_sweep` gives the arc of bearings they take meanwhile (constant
 velocity, the robot keeping or dropping its velocity), and the rows cover that arc widened by
 dpsi (centre beta_c, half-width dpsi + sweep, capped at :data:`MAX_BRAKING_ROTATION`; the
-monitor, :func:`braking_excess`, is exact for any width). All right-hand sides come from measured
+monitor, :class:`BrakingMonitor`, is exact for any width, and takes the sweep from the
+checked command's own speed and acceleration). All right-hand sides come from measured
 quantities: no linearisation error on the step that is executed. A person already inside has
 b = 0: the robot may stand still or move away, never approach. Standing still always satisfies
 the rows, so they never make the QP infeasible.
@@ -24,7 +25,8 @@ the rows, so they never make the QP infeasible.
 The formulas are written once as casadi expressions over the K person slots
 (:func:`braking_rows`, :func:`approach_excess`): the rows are outputs of the per-tick function of
 :mod:`~safety_filter.prediction`, and :class:`BrakingMonitor` evaluates the monitor as its own
-small compiled function for each command the filter is about to send.
+small function (compiled when possible, :mod:`~safety_filter.native`) for each command the
+filter is about to send.
 """
 
 from __future__ import annotations
