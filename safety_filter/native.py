@@ -94,12 +94,20 @@ def _compiled(function: ca.Function) -> ca.Function:
     cc = compiler()
     if cc is None:
         raise NativeCodeError("no C compiler found (set CC, or install cc/gcc/clang)")
-    name = function.name()
     directory = cache_dir()
     try:
         directory.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise NativeCodeError(f"cannot create the cache directory {directory}: {err}") from err
+        library = _library(function, cc, directory)
+        loaded = ca.external(function.name(), str(library))
+    except (OSError, RuntimeError) as err:  # unwritable cache, failed code generation or load
+        raise NativeCodeError(f"{function.name()}: {err}") from err
+    _check(function, loaded)
+    return loaded
+
+
+def _library(function: ca.Function, cc: str, directory: Path) -> Path:
+    """The cached shared library of ``function`` in ``directory``, compiled when missing."""
+    name = function.name()
     with tempfile.TemporaryDirectory(dir=directory) as work:
         source = Path(work) / f"{name}.c"
         generator = ca.CodeGenerator(source.name, {"with_header": False})
@@ -108,33 +116,27 @@ def _compiled(function: ca.Function) -> ca.Function:
         text = source.read_bytes()
         digest = hashlib.sha256(text + f"{cc} {' '.join(FLAGS)} {ca.__version__}".encode())
         library = directory / f"{name}-{digest.hexdigest()[:20]}.so"
-        if not library.exists():
-            logger.info(
-                "compiling %s to native code once (%d kB of C; cached in %s)",
-                name,
-                len(text) // 1024,
-                directory,
+        if library.exists():
+            return library
+        logger.info(
+            "compiling %s to native code once (%d kB of C; cached in %s)",
+            name,
+            len(text) // 1024,
+            directory,
+        )
+        partial = Path(work) / "out.so"
+        try:
+            subprocess.run(
+                [cc, *FLAGS, str(source), "-o", str(partial)],
+                check=True,
+                capture_output=True,
+                timeout=COMPILE_TIMEOUT,
             )
-            partial = Path(work) / "out.so"
-            try:
-                subprocess.run(
-                    [cc, *FLAGS, str(source), "-o", str(partial)],
-                    check=True,
-                    capture_output=True,
-                    timeout=COMPILE_TIMEOUT,
-                )
-            except (OSError, subprocess.SubprocessError) as err:
-                detail = getattr(err, "stderr", b"") or b""
-                raise NativeCodeError(
-                    f"{cc} failed on {name}: {err} {detail[-500:].decode(errors='replace')}"
-                ) from err
-            os.replace(partial, library)  # atomic: concurrent processes never see half a file
-    try:
-        loaded = ca.external(name, str(library))
-    except RuntimeError as err:
-        raise NativeCodeError(f"cannot load {library}: {err}") from err
-    _check(function, loaded)
-    return loaded
+        except subprocess.SubprocessError as err:
+            detail = (getattr(err, "stderr", b"") or b"")[-500:].decode(errors="replace")
+            raise NativeCodeError(f"{cc} failed on {name}: {err} {detail}") from err
+        os.replace(partial, library)  # atomic: concurrent processes never see half a file
+    return library
 
 
 def _check(reference: ca.Function, loaded: ca.Function) -> None:

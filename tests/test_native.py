@@ -87,3 +87,25 @@ def test_mode_is_validated_and_the_environment_turns_auto_off(monkeypatch):
     assert effective_mode("require") == "require"
     monkeypatch.setenv("SAFETY_FILTER_NATIVE", "on")
     assert effective_mode("auto") == "auto"
+
+
+@needs_compiler
+def test_unusable_cache_or_compiler_falls_back_in_auto(monkeypatch, tmp_path):
+    """A cache path that is a file, or a compiler that fails: "auto" keeps casadi's virtual
+    machine, "require" raises NativeCodeError."""
+    monkeypatch.setenv("SAFETY_FILTER_NATIVE", "on")
+    cfg = FilterConfig(robot="scout_mini", horizon=3, blocks=(1, 2), max_people=1)
+    function = prediction_function(cfg.profile, cfg.proxemics, cfg.blocks, cfg.dt, 1)
+    blocker = tmp_path / "not-a-directory"
+    blocker.write_text("")
+    monkeypatch.setenv("SAFETY_FILTER_CACHE", str(blocker))
+    monkeypatch.setattr(native_module, "_loaded", {})
+    assert native(function, "auto") is function
+    with pytest.raises(NativeCodeError):
+        native(function, "require")
+    monkeypatch.setenv("SAFETY_FILTER_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "false")  # a "compiler" that always fails
+    monkeypatch.setattr(native_module, "_loaded", {})
+    assert native(function, "auto") is function
+    with pytest.raises(NativeCodeError, match="failed"):
+        native(function, "require")
