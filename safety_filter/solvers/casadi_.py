@@ -1,8 +1,9 @@
 """casadi's conic interface (``casadi.conic``) with a QP plugin: daqp, osqp or qpoases.
 
 Registered as ``"casadi:<plugin>"``. The conic object is created once for the problem's sparsity
-(from ``problem.pattern``); each tick passes the new values. casadi converts its inputs and
-outputs on each call, which costs tens of microseconds on top of the plugin's solve.
+(from ``problem.pattern``) and called through fixed numpy buffers (``Function.buffer``): each
+tick writes the structural non-zeros of P and G (gathered in casadi's column-major order), the
+vectors and the warm start, without conversions.
 """
 
 from __future__ import annotations
@@ -76,7 +77,19 @@ class CasadiBackend(Backend):
         )
         a_sp = casadi.Sparsity.triplet(problem.m, problem.n, *map(list, np.nonzero(pattern)))
         opts = _plugin_options(self.plugin, self.time_limit, self.max_iterations)
-        self._conic = casadi.conic("filter_qp", self.plugin, {"h": h_sp, "a": a_sp}, opts)
+        conic = casadi.conic("filter_qp", self.plugin, {"h": h_sp, "a": a_sp}, opts)
+        # entries gathered in casadi's (column-major) non-zero order
+        self._h_index = tuple(np.asarray(v) for v in h_sp.get_triplet())
+        self._a_index = tuple(np.asarray(v) for v in a_sp.get_triplet())
+        self._inputs = {name: np.zeros(conic.nnz_in(name)) for name in conic.name_in()}
+        self._inputs["lba"][:] = -_INF
+        self._outputs = {name: np.zeros(conic.nnz_out(name)) for name in conic.name_out()}
+        buffer, self._evaluate = conic.buffer()
+        for index, name in enumerate(conic.name_in()):
+            buffer.set_arg(index, memoryview(self._inputs[name]))
+        for index, name in enumerate(conic.name_out()):
+            buffer.set_res(index, memoryview(self._outputs[name]))
+        self._buffer, self._conic, self._P = buffer, conic, None
         self._shape = (problem.n, problem.m)
         self.setup_time = time.perf_counter() - start
         self.is_setup = True
@@ -87,28 +100,26 @@ class CasadiBackend(Backend):
             self.setup(problem)
             setup_time = self.setup_time
         start = time.perf_counter()
-        # Dense inputs are projected onto the set-up sparsity (entries outside it are zero).
-        args = {
-            "h": problem.P,
-            "g": problem.q,
-            "a": problem.G,
-            "lba": -_INF,
-            "uba": problem.h,
-            "lbx": problem.lb,
-            "ubx": problem.ub,
-        }
-        if warm_start is not None:
-            args["x0"] = warm_start
+        inputs = self._inputs
+        if problem.P is not self._P:  # constant in the filter: gathered once
+            inputs["h"][:] = problem.P[self._h_index]
+            self._P = problem.P
+        inputs["a"][:] = problem.G[self._a_index]  # entries outside the pattern are zero
+        inputs["g"][:] = problem.q
+        inputs["uba"][:] = problem.h
+        inputs["lbx"][:] = problem.lb
+        inputs["ubx"][:] = problem.ub
+        inputs["x0"][:] = 0.0 if warm_start is None else warm_start
         try:
-            out = self._conic(**args)
+            self._evaluate()
         except RuntimeError as err:  # casadi raises for plugin failures it does not map
             elapsed = time.perf_counter() - start
             return self._finish(None, SolveStatus.FAILED, -1, elapsed, raw_status=str(err))
         elapsed = time.perf_counter() - start
-        stats = self._conic.stats()
+        stats = self._buffer.stats()
         ok = bool(stats.get("success", False))
         status = SolveStatus.SOLVED if ok else SolveStatus.FAILED
-        x = np.asarray(out["x"]).reshape(-1) if ok else None
+        x = self._outputs["x"].copy() if ok else None
         iterations = (
             int(stats.get("iter_count", -1))
             if isinstance(stats.get("iter_count"), (int, float))
