@@ -126,8 +126,8 @@ def _person_function(
     rollout: ca.Function,
 ) -> ca.Function:
     """Everything about one person slot: (x0, the rollout's outputs but the last, person
-    (PERSON_COLUMNS,), motion) -> now (7: distance, bearing, d_safety, required, considered,
-    margin, closing), offset, d_safety, required at the checks (B,), separation coefficients
+    (PERSON_COLUMNS,), motion) -> now (8: distance, bearing, d_safety, required, considered,
+    margin, closing, safety margin), offset, d_safety, required at the checks (B,), separation coefficients
     (B*nu, B) and rhs (B,), comfort coefficients (B*nu + 1, B) and rhs (B,), the speed field at
     the block starts (B,) and its gradient there (2, B)."""
     nu, n_blocks = profile.nu, len(blocks)
@@ -174,7 +174,10 @@ def _person_function(
     towards = (vx * dx + vy * dy) / ca.fmax(dist_now, 1e-9)  # speed towards the robot
     margin = ca.if_else(considered > 0.5, dist_now - target, FAR_MARGIN)
     closing = ca.if_else(considered > 0.5, ca.fmax(towards, 0.0), 0.0)
-    now = ca.vertcat(dist_now, bearing, d_now, target, considered, margin, closing)
+    # the engaged person's margin to the stop target steers the plan (braking rows); the
+    # monitor checks every person against the safety requirement itself (req_now)
+    safety_margin = ca.if_else(considered > 0.5, dist_now - req_now, FAR_MARGIN)
+    now = ca.vertcat(dist_now, bearing, d_now, target, considered, margin, closing, safety_margin)
     keep_separation = reaches(profile, considered, margin, speed, horizon_time)
     keep_comfort = ca.logic_and(considered > 0.5, ca.logic_not(engaged))
 
@@ -249,16 +252,17 @@ def _person_function(
 def _combine_function(
     profile: RobotProfile, blocks: tuple[int, ...], people: int, rollout: ca.Function
 ) -> ca.Function:
-    """(x0, U, persons, motion, now (7, K), field (B, K), gradient (2, B*K), start Jacobian)
-    -> the now quantities (K,) each, the braking people (K, 8), braking rows, the field
-    (minimum over people, B) and its Jacobian (B, B*nu), speed-cap rows."""
+    """(x0, U, persons, motion, now (8, K), field (B, K), gradient (2, B*K), start Jacobian)
+    -> the now quantities but the safety margin (K,) each, the braking monitor's people (K, 8),
+    braking rows, the field (minimum over people, B) and its Jacobian (B, B*nu), speed-cap
+    rows."""
     nu, n_blocks = profile.nu, len(blocks)
     n_cmd = nu * n_blocks
     x0 = ca.SX.sym("x0", 3)
     stacked = ca.SX.sym("U", n_cmd)
     persons = ca.SX.sym("persons", PERSON_COLUMNS, people)
     motion = ca.SX.sym("motion", MOTION_INPUTS)
-    now = ca.SX.sym("now", 7, people)
+    now = ca.SX.sym("now", 8, people)
     values = ca.SX.sym("field", n_blocks, people)
     gradients = ca.SX.sym("gradient", 2, n_blocks * people)
     start_jac = ca.SX.sym("start_J", rollout.sparsity_out(6))
@@ -276,26 +280,30 @@ def _combine_function(
     field = ca.vertcat(*field)
     field_jac = ca.vertcat(*field_jac)
     # braking rows on u_0 (constraints.braking): the person matrix they read, world frame
-    rows = [now[j, :].T for j in range(7)]  # distance, bearing, d_safety, required, ...
-    braking_people = ca.horzcat(
-        rows[5],
-        rows[6],
-        persons[0, :].T - x0[0],
-        persons[1, :].T - x0[1],
-        persons[2, :].T,
-        persons[3, :].T,
-        rows[1],
-        rows[4],
-    )
-    assert braking_people.shape[1] == BRAKING_COLUMNS
+    rows = [now[j, :].T for j in range(8)]  # distance, bearing, d_safety, required, ...
+
+    def braking_matrix(margin):
+        return ca.horzcat(
+            margin,
+            rows[6],
+            persons[0, :].T - x0[0],
+            persons[1, :].T - x0[1],
+            persons[2, :].T,
+            persons[3, :].T,
+            rows[1],
+            rows[4],
+        )
+
+    planned, monitored = braking_matrix(rows[5]), braking_matrix(rows[7])
+    assert planned.shape[1] == BRAKING_COLUMNS
     braking_coeff, braking_rhs = braking_rows(
-        profile, braking_people, speed_bound, brake_accel, rotation, motion[3:5], x0[2], n_cmd
+        profile, planned, speed_bound, brake_accel, rotation, motion[3:5], x0[2], n_cmd
     )
     speed_cap = SpeedCap(Layout(blocks=tuple(blocks), nu=nu, people=people))
     speed_coeff, speed_rhs = speed_cap.expressions(field, field_jac, stacked)
     outputs = [
-        *rows,
-        braking_people,  # (K, 8) column-major: the (8, K) array numpy reads
+        *rows[:7],
+        monitored,  # (K, 8) column-major: the (8, K) array numpy reads
         braking_coeff.T,
         braking_rhs,
         speed_coeff.T,
@@ -319,7 +327,8 @@ def prediction_function(
     [rad]; the engaged person's stop target when larger), considered (slot used and inside the
     public zone), margin (distance - required, FAR_MARGIN when not considered), closing (speed
     towards the robot, >= 0; 0 when not considered), each (K,); braking_people (K,
-    BRAKING_COLUMNS), the monitor's input; the QP rows of the braking, separation, comfort and
+    BRAKING_COLUMNS), the monitor's input (margins to the safety requirement: for the engaged
+    person not the stop target, which only the plan's braking rows use); the QP rows of the braking, separation, comfort and
     speed-cap parts (``<part>_coeff`` transposed, (columns, rows), and ``<part>_rhs``); along
     the plan: positions (2, B), J (2B, B*nu), offset (K*B,), d_safety (K*B,), required (K*B,,
     at least the engaged person's stop target), field (B,), field_jac (B, B*nu). Row i*B + c is

@@ -127,7 +127,7 @@ def _reference_braking(part, data: TickData, G, h) -> None:
     h[:] = np.where(active, rhs, FILLER).reshape(-1)
 
 
-def _reference_excess(data: TickData, velocity, accel, measured) -> np.ndarray:
+def _reference_excess(data: TickData, velocity, accel, measured, margin) -> np.ndarray:
     profile = data.profile
     yaw = profile.nu - 1
     speed = translational_speed(velocity, profile)
@@ -140,7 +140,7 @@ def _reference_excess(data: TickData, velocity, accel, measured) -> np.ndarray:
     )
     start_accel = speeding_up(velocity, accel, profile)
     bound = oblique_approach_speed(
-        data.margin,
+        margin,
         speed,
         decel=profile.brake_deceleration,
         jerk=profile.brake_jerk,
@@ -164,6 +164,7 @@ def _reference_people(filt: SafetyFilter, data: TickData, people: list[Person], 
     engaged person's target from comfortable_stop_distance)."""
     p0 = data.state[:2]
     required = data.required.copy()
+    plain_required = data.required.copy()
     for slot, index in enumerate(chosen):
         if data.engaged[slot]:
             person = people[index]
@@ -181,12 +182,17 @@ def _reference_people(filt: SafetyFilter, data: TickData, people: list[Person], 
             support = np.max(corners[:, :1] * np.cos(turn) + corners[:, 1:] * np.sin(turn))
             plain = data.d_safety[slot] + max(support - data.params.robot_size, 0.0)
             required[slot] = max(stop, plain)
+            plain_required[slot] = plain
     towards = p0 - data.person_position
     towards /= np.maximum(data.distance, 1e-9)[:, None]
     closing = np.maximum(np.sum(data.person_velocity * towards, axis=1), 0.0)
     closing = np.where(data.active, closing, 0.0)
     margin = np.where(data.active, data.distance - data.required, 1e3)
-    return required, margin, closing
+    # the monitor's margins: to the safety requirement (the engaged person's stop target aside)
+    safety = margin.copy()
+    for slot in np.flatnonzero(data.engaged):
+        safety[slot] = data.distance[slot] - plain_required[slot]
+    return required, margin, closing, safety
 
 
 def _assert_same(actual, expected, message: str) -> None:
@@ -224,16 +230,17 @@ def test_assembly_equals_reference_on_recorded_ticks(robot):
         compared += 1
         engaged_ticks += bool(data.engaged.any())
         np.testing.assert_array_equal(problem.q, _reference_q(builder, data))
-        required, margin, closing = _reference_people(filt, data, people, record["chosen"])
+        required, margin, closing, safety = _reference_people(filt, data, people, record["chosen"])
         _assert_same(data.margin, margin, "margin")
         _assert_same(data.closing, closing, "closing")
         engaged = data.engaged
         np.testing.assert_allclose(data.required[engaged], required[engaged], atol=1e-4)
+        np.testing.assert_allclose(data.braking_people[0], safety, atol=1e-4)
         sent, accel = filt.smoother.velocity, filt.smoother.acceleration
         for velocity in (sent, -0.5 * sent, data.nominal, np.zeros_like(sent)):
             _assert_same(
                 braking_excess(data, velocity, accel, sent),
-                _reference_excess(data, velocity, accel, sent),
+                _reference_excess(data, velocity, accel, sent, data.braking_people[0]),
                 "braking monitor",
             )
         for part in builder.parts:

@@ -126,7 +126,8 @@ class TickData:
         rows: per part evaluated by the per-tick casadi function (braking, separation,
             comfort, speed_cap): (command coefficients (rows, B*nu), for comfort with one more
             column, the slack's; right-hand sides (rows,)).
-        braking_people: (8, K) what the braking monitor reads (:mod:`.braking`).
+        braking_people: (8, K) what the braking monitor reads (:mod:`.braking`; margins to
+            the safety requirement, the engaged person's stop target left to the plan).
         speed_bound: V, the largest translational speed u_0 may have [m/s].
         yaw_bound: the largest |yaw rate| u_0 may have [rad/s].
         rotation: heading change the braking rows allow for while stopping [rad].

@@ -47,7 +47,9 @@ from .base import FILLER, ConstraintPart, TickData, speeding_up, translational_s
 #: below pi/2) [rad]. Wider arcs are left to the braking monitor (exact for any width).
 MAX_BRAKING_ROTATION = 1.4
 
-#: Columns of the (K, 8) person matrix the braking formulas read: margin [m], closing speed
+#: Columns of the (K, 8) person matrix the braking formulas read: margin [m] (the braking rows:
+#: to the required distance, the engaged person's stop target included; the monitor: to the
+#: safety requirement alone, so noise around a reached stop target never trips it), closing speed
 #: [m/s], position relative to the robot (x, y) [m], velocity (x, y) [m/s], bearing in the body
 #: frame [rad], considered (0/1); world frame.
 BRAKING_COLUMNS = 8
