@@ -29,8 +29,10 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from .arrival import ArrivalHold
 from .config import FilterConfig, RobotProfile
 from .constraints import Layout, TickData
+from .constraints.base import translational_speed
 from .constraints.braking import BrakingMonitor
 from .exceptions import SafetyFilterError
 from .prediction import Prediction
@@ -74,7 +76,8 @@ class FilterResult:
         reason: why the filter stopped ("" unless status is stop / invalid_input).
         diagnostics: dict, built on first access: "people" (per considered person: id,
             distance [m], d_safety [m], required [m], margin [m], zone, speed_cap [m/s],
-            closing_speed [m/s], braking_bound [m/s], engaged), "ignored_people" (beyond
+            closing_speed [m/s], braking_bound [m/s], engaged, holding: the robot holds at
+            this engaged person's reached stop target, :mod:`.arrival`), "ignored_people" (beyond
             their public zone or beyond K), "held_people" (ids missing from this
             tick's input, held from their last sighting, :mod:`.tracks`),
             "active_constraints" (rows at their bound per part), "max_slack", "solver",
@@ -110,6 +113,7 @@ class SafetyFilter:
         self.smoother = CommandSmoother(self.profile, cfg.dt)
         self.monitor = BrakingMonitor(self.profile, cfg.max_people, cfg.native)
         self.tracks = TrackHold(cfg.track_hold)
+        self.arrival = ArrivalHold()
         self.stop_model = None
         if cfg.personalization is not None:
             from .proxemics.personalization import RubberSheet
@@ -128,6 +132,7 @@ class SafetyFilter:
         velocity becomes the executed command the smoothing starts from)."""
         self.smoother.reset()
         self.tracks.reset()
+        self.arrival.reset()
         self.last_problem: QPProblem | None = None
         self.last_solution: NDArray[np.float64] | None = None
         self._last_t: float | None = None
@@ -207,8 +212,13 @@ class SafetyFilter:
             linearization=self._linearization(target),
             people=people,
             stop_model=self.stop_model,
+            holding=self.arrival.held,
         )
-        record.update(data=data, chosen=chosen)
+        record.update(data=data, chosen=chosen, holding=set(self.arrival.held))
+        self.arrival.update(
+            [] if data is None else _engaged_margins(data, people, chosen),
+            translational_speed(self.smoother.velocity, profile),
+        )
         if data is None:
             self.last_problem, self.last_solution = None, None
             record.update(build_time=time.perf_counter() - start, solve_time=0.0)
@@ -348,6 +358,13 @@ def _shifted_blocks(layout: Layout) -> NDArray[np.int_]:
     the block's start (the last block for the last step): the plan shifted by one period."""
     block_of_step = np.repeat(np.arange(layout.n_blocks), layout.blocks)  # (N,)
     return block_of_step[np.minimum(layout.starts + 1, layout.horizon - 1)]
+
+
+def _engaged_margins(data: TickData, people, chosen: list[int]) -> list[tuple]:
+    """(id, margin to the stop target [m]) of the considered engaged people."""
+    return [
+        (people[chosen[slot]].id, float(data.margin[slot])) for slot in data.engaged.nonzero()[0]
+    ]
 
 
 def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
@@ -502,6 +519,7 @@ def _diagnostics(record: dict) -> dict:
                 "closing_speed": float(data.closing[slot]),
                 "braking_bound": float(bound[slot]),
                 "engaged": bool(data.engaged[slot]),
+                "holding": people[index].id in record.get("holding", ()),
             }
         )
     return out

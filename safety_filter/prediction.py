@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from .arrival import ARRIVAL_HYSTERESIS
 from .config import RobotProfile
 from .constraints.base import Layout
 from .constraints.braking import BRAKING_COLUMNS, braking_rows
@@ -47,8 +48,9 @@ from .proxemics.personalization import STOP_CLEARANCE
 #: Columns of the person matrix given to the function: position (2), velocity (2),
 #: body heading given (0/1), body heading [rad], body radius max(r_p, r_bbox) [m], slot used (0/1),
 #: engaged (0/1), stop-distance offset [m] and factor [1] (the engaged person's stop target is
-#: max(offset + factor d_safety, d_safety + STOP_CLEARANCE, required)).
-PERSON_COLUMNS = 11
+#: max(offset + factor d_safety, d_safety + STOP_CLEARANCE, required)), holding at the reached
+#: target (0/1: the target raised by ARRIVAL_HYSTERESIS, :mod:`.arrival`).
+PERSON_COLUMNS = 12
 #: Entries of the motion input: rotation allowed while stopping [rad], u_0's speed bound V
 #: [m/s], acceleration assumed at the start of a stop [m/s^2], executed velocity (world x, y)
 #: [m/s].
@@ -127,9 +129,9 @@ def _person_function(
 ) -> ca.Function:
     """Everything about one person slot: (x0, the rollout's outputs but the last, person
     (PERSON_COLUMNS,), motion) -> now (8: distance, bearing, d_safety, required, considered,
-    margin, closing, safety margin), offset, d_safety, required at the checks (B,), separation coefficients
-    (B*nu, B) and rhs (B,), comfort coefficients (B*nu + 1, B) and rhs (B,), the speed field at
-    the block starts (B,) and its gradient there (2, B)."""
+    margin, closing, safety margin), offset, d_safety, required at the checks (B,),
+    separation coefficients (B*nu, B) and rhs (B,), comfort coefficients (B*nu + 1, B) and rhs
+    (B,), the speed field at the block starts (B,) and its gradient there (2, B)."""
     nu, n_blocks = profile.nu, len(blocks)
     x0 = ca.SX.sym("x0", 3)
     positions = ca.SX.sym("positions", 2, n_blocks)
@@ -170,6 +172,7 @@ def _person_function(
     intruder = dist_now <= req_now
     engaged = person[8] * considered > 0.5
     stop = ca.fmax(person[9] + person[10] * d_now, d_now + STOP_CLEARANCE)
+    stop = stop + person[11] * ARRIVAL_HYSTERESIS
     target = ca.if_else(engaged, ca.fmax(stop, req_now), req_now)
     towards = (vx * dx + vy * dy) / ca.fmax(dist_now, 1e-9)  # speed towards the robot
     margin = ca.if_else(considered > 0.5, dist_now - target, FAR_MARGIN)
@@ -328,8 +331,9 @@ def prediction_function(
     public zone), margin (distance - required, FAR_MARGIN when not considered), closing (speed
     towards the robot, >= 0; 0 when not considered), each (K,); braking_people (K,
     BRAKING_COLUMNS), the monitor's input (margins to the safety requirement: for the engaged
-    person not the stop target, which only the plan's braking rows use); the QP rows of the braking, separation, comfort and
-    speed-cap parts (``<part>_coeff`` transposed, (columns, rows), and ``<part>_rhs``); along
+    person not the stop target, which only the plan's braking rows use); the QP rows of the
+    braking, separation, comfort and speed-cap parts (``<part>_coeff`` transposed, (columns,
+    rows), and ``<part>_rhs``); along
     the plan: positions (2, B), J (2B, B*nu), offset (K*B,), d_safety (K*B,), required (K*B,,
     at least the engaged person's stop target), field (B,), field_jac (B, B*nu). Row i*B + c is
     person i at check c. Built once per (profile, params, blocks, dt, K) and cached.

@@ -16,7 +16,7 @@ no constraint active the solution is u_0 = u_nom exactly (minimal invasiveness).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Hashable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -87,13 +87,15 @@ def prepare_tick(
     linearization: NDArray[np.float64],
     people: Sequence[Person],
     stop_model: RubberSheet | None = None,
+    holding: Collection[Hashable] = (),
 ) -> tuple[TickData | None, list[int]]:
     """The tick's data for the constraint parts, and the indices into ``people`` of the slots.
 
     ``command``/``accel`` are the executed (smoothed) command and its rate of change,
     ``measured`` the robot's measured body-frame velocity in the same axes (nu,);
     ``linearization`` (B, nu) the block commands to linearise around; ``stop_model`` a
-    rubber-sheet row for the engaged person's stop distance (None: chosen per person).
+    rubber-sheet row for the engaged person's stop distance (None: chosen per person);
+    ``holding`` the ids of engaged people the robot holds in front of (:mod:`.arrival`).
 
     The nearest ``people_slots`` people that may lie inside their public zone fill the slots in
     order of distance (slot i holds ``people[chosen[i]]``); a slot whose person turns out to be
@@ -153,8 +155,9 @@ def prepare_tick(
     persons[:used, 6] = r_min[chosen]
     persons[:used, 7] = 1.0
     for slot in np.flatnonzero(picked[:, 6] > 0.5):
-        terms = engaged_stop_terms(people[chosen[slot]], p0, params, stop_model)
-        persons[slot, 8:11] = (1.0, *terms)
+        person = people[chosen[slot]]
+        terms = engaged_stop_terms(person, p0, params, stop_model)
+        persons[slot, 8:12] = (1.0, *terms, float(person.id in holding))
     speed_bound = min(profile.max_speed, max(nominal_speed, speed_now))
     brake_accel = speeding_up(command, accel, profile)
     robot_velocity = world_velocity(command, float(state[2]), profile)

@@ -69,6 +69,30 @@ def test_engaged_person_robot_stops_in_the_physical_interaction_zone(robot):
 
 
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_noisy_positions_at_the_stop_target_never_trip_an_emergency_stop(robot):
+    """The tracked position of an engaged standing person jitters (2 cm): the robot still
+    settles in the physical-interaction zone, without a flagged stop (the monitor checks the
+    safety requirement, the stop target is the plan's), and never inside the safety distance."""
+    rng = np.random.default_rng(3)
+    filt = SafetyFilter(FilterConfig(robot=robot))
+    pose, statuses, distances = np.zeros(3), [], []
+    for k in range(400):
+        body = filt.smoother.velocity
+        vx, vy, w = (body[0], 0.0, body[1]) if filt.profile.nu == 2 else body
+        seen = Person(1, tuple(np.array([6.0, 0.0]) + rng.normal(0.0, 0.02, 2)), engaged=True)
+        state = RobotState(tuple(pose[:2]), pose[2], (vx, vy), w)
+        result = filt.step(Command(1.0), state, [seen], t=k * DT)
+        pose += DT * np.array([result.command.vx, result.command.vy, 0.0])
+        statuses.append(str(result.status))
+        distances.append(math.hypot(pose[0] - 6.0, pose[1]))
+    diag = result.diagnostics["people"][0]
+    phi = (1 + math.sqrt(5)) / 2
+    assert "stop" not in statuses
+    assert min(distances) > diag["d_safety"]
+    assert diag["d_safety"] < distances[-1] <= diag["d_safety"] * phi
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
 def test_person_inside_the_robot_never_approaches_and_can_leave(robot):
     person = Person(1, (0.4, 0.0))  # walked up to the robot: well inside the safety distance
     # commanded towards the person: it must not move closer
