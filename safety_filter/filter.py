@@ -8,9 +8,10 @@ One tick (:meth:`SafetyFilter.step`):
 3. assemble the QP (:mod:`.qp`) and solve it with the configured backend;
 4. failed, infeasible, late or a hard row violated -> jerk-limited emergency stop ("stop");
 5. shape the command with ruckig (acceleration and jerk limits); an independent monitor checks
-   the shaped command against the exact braking bound from the current margins; when it fails,
-   the translational target is scaled down until the shaped command passes (normal braking),
-   else the emergency stop is sent ("stop").
+   the shaped command against the exact braking bound from the current margins to every
+   person's safety requirement (the engaged person's stop target is the plan's, see
+   :mod:`.arrival`); when it fails, the translational target is scaled down until the shaped
+   command passes (normal braking), else the emergency stop is sent ("stop").
 
 With nobody inside a public zone no QP is solved and the output is the nominal command (within
 the velocity limits) shaped by ruckig, status "free".

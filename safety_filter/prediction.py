@@ -407,8 +407,7 @@ class Prediction:
     ``distance_now``, ``bearing_now``, ``d_safety_now``, ``required_now``, ``considered``,
     ``margin``, ``closing`` (K,), ``braking_people`` (BRAKING_COLUMNS, K), ``rows`` (per
     part, (coefficients, rhs) of the rows the function writes: braking, separation, comfort,
-    speed_cap),
-    ``positions`` (B, 2), ``jacobian`` (B, 2, B*nu), ``offset`` (K, B),
+    speed_cap), ``positions`` (B, 2), ``jacobian`` (B, 2, B*nu), ``offset`` (K, B),
     ``d_safety`` (K, B), ``required`` (K, B), ``field`` (B,), ``field_jac`` (B, B*nu).
     """
 
@@ -442,8 +441,13 @@ class Prediction:
         for i, part in enumerate(self._slices.values()):
             buffer.set_res(i, memoryview(self._values[part]))
         self.shape = (K, nb, nvar)
-        self._row_widths = {"braking": nvar, "separation": nvar, "comfort": nvar + 1}
-        self._row_widths["speed_cap"] = nvar
+        # coefficient columns of each part's rows (comfort: the commands and its slack)
+        self._row_widths = {
+            "braking": nvar,
+            "separation": nvar,
+            "comfort": nvar + 1,
+            "speed_cap": nvar,
+        }
         self.check_times = np.cumsum(blocks) * dt  # (B,) time of each check point [s]
 
     def evaluate(self, state, commands, persons, motion) -> None:
