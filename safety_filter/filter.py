@@ -296,13 +296,13 @@ class SafetyFilter:
         proposal = self.smoother.propose(target)
         if data is not None:
             self.monitor.load(data)
-        if data is not None and not self._passes(proposal, measured):
-            proposal, scale = self._scaled(target, measured)
-            if proposal is None:
-                reason = "braking monitor: no shaped command keeps the stopping distance"
-                return self._emergency(FilterStatus.STOP, reason, start, record)
-            record["fallback"] = f"translational target scaled by {scale:.3f} (braking monitor)"
-            status = FilterStatus.CONSTRAINED
+            if not self._passes(proposal, measured):
+                proposal, scale = self._scaled(target, measured)
+                if proposal is None:
+                    reason = "braking monitor: no shaped command keeps the stopping distance"
+                    return self._emergency(FilterStatus.STOP, reason, start, record)
+                record["fallback"] = f"translational target scaled by {scale:.3f} (braking monitor)"
+                status = FilterStatus.CONSTRAINED
         self.smoother.commit(proposal)
         record["tick_time"] = time.perf_counter() - start
         return FilterResult(self._command(proposal.velocity), status, "", record)
