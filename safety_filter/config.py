@@ -214,6 +214,11 @@ class RobotProfile:
         return max(math.hypot(x, y) for x, y in self.footprint_corners)
 
     @cached_property
+    def max_yaw_rate(self) -> float:
+        """Largest |yaw rate| [rad/s]."""
+        return max(self.max_velocity[-1], -self.min_velocity[-1])
+
+    @cached_property
     def near_yaw_rate(self) -> float:
         """Largest yaw rate near people [rad/s]: its emergency stop turns at most
         ``turn_rotation_limit`` (reaction time included)."""
@@ -347,7 +352,16 @@ class FilterConfig:
         solver: backend name (see :func:`safety_filter.solvers.available_solvers`).
         proxemics: proxemic model settings; None = the paper preset for the robot.
         weights: cost weights.
-        time_limit: largest solve time per tick [s]; a later answer is discarded (stop).
+        time_limit: largest wall-clock solve time per tick [s] for real-time use; a later
+            answer is discarded and the tick is a "late" stop. None (or inf, as TOML writes
+            it) = no wall-clock limit: only the solver's iteration budget bounds a solve, so
+            results cannot depend on machine load (simulation and verification use this).
+        allow_reverse: let the output oppose the nominal command's direction on an axis
+            (default False: on each axis the output lies between zero and the nominal's side,
+            vx never negative unless the nominal is; a robot whose sensors face forward does
+            not back into what it cannot see).
+        perception_latency: age of the people tracks when they reach the filter [s]; every
+            person is predicted forward by it (constant velocity) before any geometric test.
         personalization: optional file of rubber-sheet coefficient rows for the engaged person.
         track_hold: how long [s] a person who vanished from the input is still considered,
             predicted with constant velocity (:mod:`~safety_filter.tracks`); None = the
@@ -365,10 +379,12 @@ class FilterConfig:
     solver: str = "daqp"
     proxemics: ProxemicParams | None = None
     weights: Weights = field(default_factory=Weights)
-    time_limit: float = 0.02
+    time_limit: float | None = 0.02
     personalization: str | None = None
     track_hold: float | None = None
     native: str = "auto"
+    allow_reverse: bool = False
+    perception_latency: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -403,7 +419,22 @@ class FilterConfig:
             raise ConfigError(f"FilterConfig.native: expected one of {MODES}, got {self.native!r}")
         if not isinstance(self.solver, str):
             raise ConfigError(f"FilterConfig.solver: expected a backend name, got {self.solver!r}")
-        set_(self, "time_limit", _check_number("FilterConfig", "time_limit", self.time_limit))
+        if self.time_limit is not None and not (
+            isinstance(self.time_limit, (int, float)) and self.time_limit == math.inf
+        ):
+            set_(self, "time_limit", _check_number("FilterConfig", "time_limit", self.time_limit))
+        else:
+            set_(self, "time_limit", None)
+        if not isinstance(self.allow_reverse, bool):
+            raise ConfigError(
+                f"FilterConfig.allow_reverse: expected a bool, got {self.allow_reverse!r}"
+            )
+        latency = _check_number(
+            "FilterConfig", "perception_latency", self.perception_latency, strict=False
+        )
+        if latency > 1.0:
+            raise ConfigError("FilterConfig.perception_latency: must be at most 1 s")
+        set_(self, "perception_latency", latency)
         if self.proxemics is None:
             set_(self, "proxemics", self._default_proxemics(self.robot))
         elif isinstance(self.proxemics, dict):
@@ -462,10 +493,12 @@ class FilterConfig:
             "blocks": self.blocks,
             "max_people": self.max_people,
             "solver": self.solver,
-            "time_limit": self.time_limit,
+            "time_limit": math.inf if self.time_limit is None else self.time_limit,
             "personalization": self.personalization,
             "track_hold": self.track_hold,
             "native": self.native,
+            "allow_reverse": self.allow_reverse,
+            "perception_latency": self.perception_latency,
         }
         text = _toml_table("", top)
         text += "\n" + _toml_table("robot", self.profile.to_dict())

@@ -2,11 +2,13 @@
 
 One tick (:meth:`SafetyFilter.step`):
 
-1. validate the inputs cheaply (bad input -> "invalid_input": an emergency stop and the reason);
+1. validate the inputs cheaply (:mod:`.validation`; bad input -> "invalid_input": an emergency
+   stop and the reason); people predicted to the tick time by the declared perception latency;
 2. people -> fixed-size arrays (nearest K inside their public zone), the kinematic model
    linearised around the previous plan shifted by one step (or the nominal command);
 3. assemble the QP (:mod:`.qp`) and solve it with the configured backend;
-4. failed, infeasible, late or a hard row violated -> jerk-limited emergency stop ("stop");
+4. failed, infeasible, late (over the wall-clock ``time_limit``, reason "late: ...") or a hard
+   row violated -> jerk-limited emergency stop ("stop");
 5. shape the command with ruckig (acceleration and jerk limits); an independent monitor checks
    the shaped command against the exact braking bound from the current margins to every
    person's safety requirement (the engaged person's stop target is the plan's, see
@@ -15,6 +17,11 @@ One tick (:meth:`SafetyFilter.step`):
 
 With nobody inside a public zone no QP is solved and the output is the nominal command (within
 the velocity limits) shaped by ruckig, status "free".
+
+The contract: :meth:`SafetyFilter.step` never raises (a fault inside the tick is a flagged stop,
+and if even the stop fails, a clipped-arithmetic deceleration); the output never leaves the
+profile's velocity range; an emergency stop only slows down on every axis; on each axis the
+output never opposes the nominal's direction (``FilterConfig.allow_reverse`` lifts this).
 """
 
 from __future__ import annotations
@@ -35,15 +42,15 @@ from .config import FilterConfig, RobotProfile
 from .constraints import Layout, TickData
 from .constraints.base import translational_speed
 from .constraints.braking import BrakingMonitor
-from .exceptions import SafetyFilterError
 from .prediction import Prediction
 from .proxemics.zones import ZONE_NAMES, zone_index
 from .qp import QPBuilder, prepare_tick
 from .qp_problem import QPProblem
 from .smoothing import CommandSmoother, Proposal
 from .solvers import SolveResult, SolveStatus, make_backend
-from .tracks import TrackHold
+from .tracks import TrackHold, moved
 from .types import Command, Person, RobotState
+from .validation import tick_problem
 
 logger = logging.getLogger(__name__)
 
@@ -111,6 +118,7 @@ class SafetyFilter:
         )
         self.builder = QPBuilder(self.profile, cfg.weights, self.blocks, cfg.max_people)
         self.backend = make_backend(cfg.solver, time_limit=cfg.time_limit)
+        self._latency = cfg.perception_latency
         self.smoother = CommandSmoother(self.profile, cfg.dt)
         self.monitor = BrakingMonitor(self.profile, cfg.max_people, cfg.native)
         self.tracks = TrackHold(cfg.track_hold)
@@ -151,30 +159,29 @@ class SafetyFilter:
         Args:
             nominal: the planner's command, body frame [m/s, m/s, rad/s].
             robot: measured state, world frame.
-            people: tracked people, world frame (ids unique).
-            t: time of the measurement [s], strictly increasing between calls (None: not
-                checked).
-        Never raises: bad input gives status "invalid_input" and an emergency stop.
+            people: tracked people, world frame (ids unique), measured
+                ``FilterConfig.perception_latency`` before ``t``.
+            t: time of the measurement [s], strictly increasing between calls. None: not
+                checked, and the track hold is off; once a tick had a time, None is invalid
+                input (until :meth:`reset`).
+        Never raises: bad input (:mod:`.validation`) gives status "invalid_input" and an
+        emergency stop; any fault inside the tick gives a "stop" with the reason.
         """
         start = time.perf_counter()
-        problem = _validate(nominal, robot, people, t, self._last_t, self.profile)
-        if problem:
-            return self._emergency(FilterStatus.INVALID_INPUT, problem, start, {})
-        self._last_t = None if t is None else float(t)
         try:
-            people, held = self.tracks.update(people, self._last_t)
+            problem = tick_problem(nominal, robot, people, t, self._last_t, self.profile)
+            if problem:
+                return self._emergency(FilterStatus.INVALID_INPUT, problem, start, {})
+            if t is not None:
+                self._last_t = float(t)
+            if self._latency > 0.0:
+                people = [_predicted(person, self._latency) for person in people]
+            people, held = self.tracks.update(
+                people, self._last_t, robot.position, self.config.max_people
+            )
             return self._tick(nominal, robot, people, start, held)
-        except (
-            ArithmeticError,
-            AttributeError,
-            IndexError,
-            KeyError,
-            RuntimeError,
-            SafetyFilterError,
-            TypeError,
-            ValueError,
-        ) as err:
-            # A fault inside the tick (backend, numerics, a bug): flag it, log it, stop.
+        except Exception as err:
+            # A fault inside the tick (backend, numerics, a warning made an error, a bug).
             logger.exception("safety filter tick failed")
             return self._emergency(FilterStatus.STOP, f"internal error: {err!r}", start, {})
 
@@ -187,8 +194,10 @@ class SafetyFilter:
         body = robot.body_velocity()
         measured = self._axes((body[0], body[1], robot.yaw_rate))
         if not self._started:  # first tick after construction or reset(): start from the robot
-            self.smoother.reset(measured)
             self._started = True
+            if self.smoother.reset(measured):
+                reason = "measured velocity beyond the robot's limits: braking from the limits"
+                return self._emergency(FilterStatus.STOP, reason, start, {})
         state = np.array([robot.position[0], robot.position[1], robot.yaw])
         record: dict = {
             "profile": profile,
@@ -196,7 +205,8 @@ class SafetyFilter:
             "held": held,
             "solver": self.backend.name,
         }
-        target = np.minimum(np.maximum(u_nom, self._lower), self._upper)
+        low, high = self._command_box(u_nom)
+        target = np.minimum(np.maximum(u_nom, low), high)
 
         data, chosen = prepare_tick(
             prediction=self.prediction,
@@ -226,7 +236,7 @@ class SafetyFilter:
             status = FilterStatus.FREE if (target == u_nom).all() else FilterStatus.CONSTRAINED
             return self._shape(target, status, data, measured, start, record)
 
-        problem = self.builder.build(data)
+        problem = self.builder.build(data, (low, high))
         problem.meta.update(robot=profile.name, nu=nu, people=len(chosen))
         self.last_problem = problem
         record.update(
@@ -249,7 +259,7 @@ class SafetyFilter:
         x = result.x
         record["x"] = x
         self.last_solution = x
-        u0 = x[:nu]
+        u0 = np.minimum(np.maximum(x[:nu], low), high)  # the solver's tolerance, not beyond
         free = np.abs(u0 - u_nom).max() <= 1e-6
         if free:
             u0 = u_nom
@@ -261,7 +271,24 @@ class SafetyFilter:
             self.backend.setup(problem)
         return self.backend.solve(problem, warm_start=self.last_solution)
 
+    def _command_box(self, u_nom: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """Per-axis (low, high) bounds of this tick's command: the velocity limits and, unless
+        ``allow_reverse``, the nominal's direction (zero the limit; vx >= 0 unless the nominal
+        reverses, the other axes free when their nominal is zero)."""
+        if self.config.allow_reverse:
+            return self._lower, self._upper
+        forward = u_nom > 0.0
+        forward[0] |= u_nom[0] == 0.0
+        low = np.where(forward, 0.0, self._lower)
+        high = np.where(u_nom < 0.0, 0.0, self._upper)
+        return low, high
+
     def _failure(self, problem: QPProblem, result: SolveResult) -> str:
+        if result.status is SolveStatus.TIME_LIMIT:
+            return (
+                f"late: solver {result.solver} took {result.solve_time * 1e3:.1f} ms, over the "
+                f"{self.config.time_limit * 1e3:g} ms time_limit"
+            )
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
@@ -336,7 +363,14 @@ class SafetyFilter:
     def _emergency(
         self, status: FilterStatus, reason: str, start: float, record: dict
     ) -> FilterResult:
-        proposal = self.smoother.propose_stop()
+        """The next step of the emergency stop; never raises (the smoother falls back to
+        clipped arithmetic when ruckig fails; if even that fails, the stop is a plain
+        deceleration here)."""
+        try:
+            proposal = self.smoother.propose_stop()
+        except Exception:
+            logger.exception("emergency stop shaping failed; plain deceleration")
+            proposal = _plain_stop(self.smoother, self.profile, self.config.dt)
         self.smoother.commit(proposal)
         self.last_solution = None
         record["fallback"] = "emergency stop"
@@ -352,6 +386,22 @@ class SafetyFilter:
         if self.profile.nu == 2:
             return Command(float(velocity[0]), 0.0, float(velocity[1]))
         return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
+
+
+def _plain_stop(smoother: CommandSmoother, profile: RobotProfile, dt: float) -> Proposal:
+    """One step of a deceleration at the emergency limits towards zero, plain arithmetic (no
+    library call); a non-finite executed command is replaced by zero."""
+    velocity = np.nan_to_num(np.asarray(smoother.velocity, float), nan=0.0, posinf=0.0, neginf=0.0)
+    step = np.asarray(profile.emergency_deceleration, float) * dt
+    slower = np.sign(velocity) * np.maximum(np.abs(velocity) - step, 0.0)
+    return Proposal(slower, (slower - velocity) / dt, ok=False, strong=True)
+
+
+def _predicted(person: Person, latency: float) -> Person:
+    """``person`` moved on by ``latency`` [s] at their velocity (constant-velocity model)."""
+    x, y = person.position
+    vx, vy = person.velocity
+    return moved(person, (x + vx * latency, y + vy * latency))
 
 
 def _shifted_blocks(layout: Layout) -> NDArray[np.int_]:
@@ -384,77 +434,6 @@ def _non_finite(problem: QPProblem) -> str:
         return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)
-
-
-# --- validation (cheap, at the top of step) -------------------------------------------------
-def _finite_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _finite_pair(value) -> bool:
-    return (
-        isinstance(value, tuple)
-        and len(value) == 2
-        and _finite_number(value[0])
-        and _finite_number(value[1])
-    )
-
-
-def _validate(nominal, robot, people, t, last_t, profile: RobotProfile) -> str:
-    """ "" when the inputs are usable, else the reason."""
-    if not isinstance(nominal, Command):
-        return f"nominal: expected a Command, got {type(nominal).__name__}"
-    if not all(_finite_number(getattr(nominal, name, None)) for name in ("vx", "vy", "wz")):
-        return "nominal: non-finite or non-numeric component"
-    if profile.kinematics == "unicycle" and nominal.vy != 0.0:
-        return f"nominal: vy = {nominal.vy} but {profile.name} cannot move sideways"
-    if not isinstance(robot, RobotState):
-        return f"robot: expected a RobotState, got {type(robot).__name__}"
-    if not (_finite_pair(robot.position) and _finite_pair(robot.velocity)):
-        return "robot: position/velocity must be pairs of finite numbers"
-    if not (_finite_number(robot.yaw) and _finite_number(robot.yaw_rate)):
-        return "robot: yaw/yaw_rate must be finite numbers"
-    if t is not None:
-        if not _finite_number(t):
-            return f"t: expected a finite number, got {t!r}"
-        if last_t is not None and t <= last_t:
-            return f"t: time must increase (got {t} after {last_t})"
-    if not isinstance(people, (list, tuple)):
-        return f"people: expected a list of Person, got {type(people).__name__}"
-    finite = math.isfinite
-    ids: set = set()
-    for index, person in enumerate(people):
-        if not isinstance(person, Person):
-            return f"people[{index}]: expected a Person, got {type(person).__name__}"
-        pid = person.id
-        if pid.__class__ not in (int, str):  # bool (a subclass of int) is not an id
-            return f"people[{index}]: invalid id {pid!r}"
-        if pid in ids:
-            return f"people[{index}]: duplicate id {pid!r}"
-        ids.add(pid)
-        position, velocity = person.position, person.velocity
-        try:
-            usable = (
-                type(position) is tuple
-                and type(velocity) is tuple
-                and len(position) == 2
-                and len(velocity) == 2
-                and finite(position[0])
-                and finite(position[1])
-                and finite(velocity[0])
-                and finite(velocity[1])
-                and (person.heading is None or finite(person.heading))
-                and (person.radius is None or (finite(person.radius) and person.radius >= 0))
-                and person.engaged.__class__ is bool
-            )
-        except TypeError:  # a non-numeric value where a number belongs
-            usable = False
-        if not usable:
-            return (
-                f"people[{index}] (id {pid!r}): position/velocity missing or not finite, or a "
-                "malformed heading/radius/engaged"
-            )
-    return ""
 
 
 # --- diagnostics (built lazily, on first access) ----------------------------------------------

@@ -68,7 +68,7 @@ def engaged_stop_terms(
     if facing is None and person.speed > params.heading_speed_threshold:
         facing = math.atan2(person.velocity[1], person.velocity[0])
     bearing = 0.0 if facing is None else math.atan2(dy, dx) - facing
-    return stop_distance_terms(person, bearing, model=model, phi=params.phi)
+    return stop_distance_terms(person, bearing, model=model, phi=params.phi, warn=False)
 
 
 def prepare_tick(
@@ -272,8 +272,13 @@ class QPBuilder:
         P[n_cmd:, n_cmd:] = 2.0 * w.slack_quadratic * np.eye(lay.n - n_cmd)
         return P, track
 
-    def build(self, data: TickData) -> QPProblem:
-        """This tick's QP (fresh arrays except P, which is shared and must not be modified)."""
+    def build(
+        self,
+        data: TickData,
+        command_box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    ) -> QPProblem:
+        """This tick's QP (fresh arrays except P, which is shared and must not be modified);
+        ``command_box``: per-axis (low, high) (nu,) every block command must also respect."""
         lay = self.layout
         q = self._q.copy()
         q[: lay.n_commands] = self._track_gradient * data.nominal[self._column_axis]
@@ -283,7 +288,7 @@ class QPBuilder:
             rows = self.slices[part.name]
             part.fill(data, G[rows], h[rows])
         lb, ub = np.empty(lay.n), np.empty(lay.n)
-        fill_bounds(lay, data, lb, ub, self._bounds)
+        fill_bounds(lay, data, lb, ub, self._bounds, command_box)
         return QPProblem(
             self.P, q, G, h, lb, ub, hard_rows=self.hard_rows, pattern=self.pattern, meta={}
         )

@@ -2,10 +2,22 @@
 
 :class:`CommandSmoother` keeps the commanded velocity and acceleration per axis. Each tick it
 proposes the next command one control period ahead, towards a target velocity, within the
-profile's acceleration and jerk limits (``normal``) or towards zero at the emergency limits
-(``emergency``); the filter commits the proposal it sends. The emergency stop brakes the
+profile's acceleration and jerk limits (normal) or towards zero at the emergency limits (the
+emergency stop); the filter commits the proposal it sends. The emergency stop brakes the
 translational axes phase-synchronised (a straight-line stop, the path the braking bound assumes)
 and the yaw axis independently (as fast as it can, which bounds the heading change).
+
+Every step stays inside a per-axis velocity box (:func:`direction_box`): the profile's velocity
+range, and no crossing of zero to a side neither the target nor the command is on. Before
+ruckig plans, the executed acceleration is cut to what the step's jerk limit can bring to zero
+inside the box (``|a| <= sqrt(2 j gap)``) and to the step's acceleration limit. So an emergency
+stop only slows down on every axis (it never speeds up and never reverses through zero), the
+way out of an emergency stop is planned at the normal limits, and no command ever leaves the
+profile's velocity range. A cut acceleration is a jerk step at that one tick (velocity and
+acceleration limits take precedence over the jerk limit).
+
+If ruckig fails or raises, the step is plain clipped arithmetic (an acceleration-limited move
+towards the target, inside the box), so shaping itself can never raise.
 """
 
 from __future__ import annotations
@@ -32,14 +44,50 @@ class Proposal:
 
     Attributes:
         velocity: (nu,) command [m/s, rad/s]. acceleration: (nu,) [m/s^2, rad/s^2].
-        ok: ruckig planned it (False: an acceleration-limited step was used instead).
-        strong: planned at the emergency limits (the emergency stop, or the way out of it).
+        ok: ruckig planned it (False: the clipped acceleration-limited step was used instead).
+        strong: planned at the emergency limits (the emergency stop).
     """
 
     velocity: NDArray[np.float64]
     acceleration: NDArray[np.float64]
     ok: bool = True
     strong: bool = False
+
+
+def direction_box(
+    velocity: NDArray[np.float64],
+    target: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    *,
+    stop: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per-axis velocity box (low, high) for a step from ``velocity`` towards ``target``.
+
+    Within the velocity range [lower, upper], and never through zero to a side that neither
+    the target nor the current velocity is on (no reversal nobody asked for). A ``stop`` only
+    slows down: [min(v, 0), max(v, 0)].
+    """
+    if stop:
+        return np.minimum(velocity, 0.0), np.maximum(velocity, 0.0)
+    low = np.where((target < 0.0) | (velocity < 0.0), lower, 0.0)
+    high = np.where((target > 0.0) | (velocity > 0.0), upper, 0.0)
+    return low, high
+
+
+def feasible_acceleration(
+    velocity: NDArray[np.float64],
+    acceleration: NDArray[np.float64],
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+    accel_limit: NDArray[np.float64],
+    jerk_limit: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """``acceleration`` cut so that the jerk limit can bring it to zero before the velocity
+    leaves [low, high] (a^2 / (2 j) <= gap in the direction of a), within +-accel_limit."""
+    up = np.sqrt(2.0 * jerk_limit * np.maximum(high - velocity, 0.0))
+    down = np.sqrt(2.0 * jerk_limit * np.maximum(velocity - low, 0.0))
+    return np.clip(acceleration, -np.minimum(down, accel_limit), np.minimum(up, accel_limit))
 
 
 class CommandSmoother:
@@ -54,15 +102,18 @@ class CommandSmoother:
         self._emergency = self._input(
             profile.emergency_deceleration, profile.emergency_jerk, emergency=True
         )
-        self._recover = self._input(
-            profile.emergency_deceleration, profile.emergency_jerk, emergency=False
-        )
         self._out = OutputParameter(nu)
-        self._normal_accel = np.asarray(profile.max_acceleration, dtype=float)
-        self._normal_jerk = np.asarray(profile.max_jerk, dtype=float)
+        self._limits = {
+            False: (np.asarray(profile.max_acceleration, float), np.asarray(profile.max_jerk)),
+            True: (
+                np.asarray(profile.emergency_deceleration, float),
+                np.asarray(profile.emergency_jerk, float),
+            ),
+        }
+        self.lower = np.asarray(profile.min_velocity, dtype=float)
+        self.upper = np.asarray(profile.max_velocity, dtype=float)
         self.velocity = np.zeros(nu)
         self.acceleration = np.zeros(nu)
-        self._after_stop = False
 
     def _input(self, accel, jerk, *, emergency: bool) -> InputParameter:
         nu = self.profile.nu
@@ -79,57 +130,55 @@ class CommandSmoother:
             inp.synchronization = Synchronization.No
         return inp
 
-    def reset(self, velocity: NDArray[np.float64] | None = None) -> None:
-        """Start from ``velocity`` (default rest) with zero acceleration."""
-        self.velocity = np.zeros(self.profile.nu) if velocity is None else np.array(velocity, float)
+    def reset(self, velocity: NDArray[np.float64] | None = None) -> bool:
+        """Start from ``velocity`` (default rest) with zero acceleration, clipped to the
+        profile's velocity range; True when it had to be clipped."""
+        if velocity is None:
+            self.velocity = np.zeros(self.profile.nu)
+        else:
+            velocity = np.asarray(velocity, dtype=float)
+            self.velocity = np.clip(velocity, self.lower, self.upper)
         self.acceleration = np.zeros(self.profile.nu)
-        self._after_stop = False
+        return velocity is not None and bool((self.velocity != velocity).any())
 
     def propose(self, target: NDArray[np.float64]) -> Proposal:
-        """The next command towards ``target`` (nu,) within the normal limits.
-
-        Right after an emergency stop the acceleration may exceed the normal limit, or be too
-        large for the normal jerk to bring it to zero before the target velocity is crossed
-        (a^2 / (2 j) beyond the remaining gap); until it is not, the step keeps the emergency
-        limits instead of cutting the acceleration (a jerk spike) or overshooting the target.
-        """
-        target = np.asarray(target, float)
-        if self._after_stop:
-            a = self.acceleration
-            gap = (target - self.velocity) * np.sign(a)
-            late = (a != 0.0) & (gap >= 0.0) & (a * a / (2 * self._normal_jerk) > gap - 1e-9)
-            if np.any(late | (np.abs(a) > self._normal_accel + 1e-9)):
-                step = self._step(self._recover, target, self.profile.emergency_deceleration)
-                return Proposal(step.velocity, step.acceleration, step.ok, strong=True)
-        return self._step(self._normal, target, self.profile.max_acceleration)
+        """The next command towards ``target`` (nu,) within the normal limits."""
+        target = np.clip(np.asarray(target, dtype=float), self.lower, self.upper)
+        return self._step(target, emergency=False)
 
     def propose_stop(self) -> Proposal:
         """The next command of the jerk-limited emergency stop (towards zero)."""
-        step = self._step(
-            self._emergency, np.zeros(self.profile.nu), self.profile.emergency_deceleration
-        )
-        return Proposal(step.velocity, step.acceleration, step.ok, strong=True)
+        return self._step(np.zeros(self.profile.nu), emergency=True)
 
     def commit(self, proposal: Proposal) -> None:
         """Make ``proposal`` the executed command."""
         self.velocity = proposal.velocity.copy()
         self.acceleration = proposal.acceleration.copy()
-        self._after_stop = proposal.strong
 
-    def _step(self, inp: InputParameter, target: NDArray[np.float64], accel_limit) -> Proposal:
+    def _step(self, target: NDArray[np.float64], *, emergency: bool) -> Proposal:
+        accel_limit, jerk_limit = self._limits[emergency]
+        low, high = direction_box(self.velocity, target, self.lower, self.upper, stop=emergency)
+        start = feasible_acceleration(
+            self.velocity, self.acceleration, low, high, accel_limit, jerk_limit
+        )
+        inp = self._emergency if emergency else self._normal
         inp.current_velocity = self.velocity.tolist()
-        inp.current_acceleration = [
-            min(max(a, -bound), bound)
-            for a, bound in zip(self.acceleration.tolist(), accel_limit, strict=True)
-        ]
+        inp.current_acceleration = start.tolist()
         inp.target_velocity = target.tolist()
-        result = self._otg.update(inp, self._out)
-        if result in (Result.Working, Result.Finished):
-            return Proposal(np.array(self._out.new_velocity), np.array(self._out.new_acceleration))
-        # ruckig refused the input (it should not): take an acceleration-limited step instead.
-        limit = np.asarray(accel_limit)
-        step = np.clip(target - self.velocity, -limit * self.dt, limit * self.dt)
-        return Proposal(self.velocity + step, step / self.dt, ok=False)
+        try:
+            ok = self._otg.update(inp, self._out) in (Result.Working, Result.Finished)
+        except (ValueError, RuntimeError):  # ruckig refused the input (it should not)
+            ok = False
+        if ok:
+            velocity = np.array(self._out.new_velocity)
+            acceleration = np.array(self._out.new_acceleration)
+            ok = bool(np.isfinite(velocity).all() and np.isfinite(acceleration).all())
+        if not ok:  # the last line: an acceleration-limited step, plain arithmetic
+            move = np.clip(target - self.velocity, -accel_limit * self.dt, accel_limit * self.dt)
+            velocity, acceleration = self.velocity + move, move / self.dt
+        inside = np.clip(velocity, low, high)
+        acceleration = np.where(inside == velocity, acceleration, 0.0)
+        return Proposal(inside, acceleration, ok, strong=emergency)
 
 
-__all__ = ["CommandSmoother", "Proposal"]
+__all__ = ["CommandSmoother", "Proposal", "direction_box", "feasible_acceleration"]

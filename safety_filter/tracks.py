@@ -2,15 +2,24 @@
 
 One dropped detection must not make the filter see nobody. A person last given at time t_s is
 kept for ``hold_time`` [s] after t_s, at the position predicted with constant velocity from that
-sighting, q + h (t - t_s); the filter flags them in its diagnostics ("held_people").
+sighting, q + h (t - t_s); at most K of them, the nearest. The filter flags them in its
+diagnostics ("held_people").
 """
 
 from __future__ import annotations
 
+import copy
+import math
 from collections.abc import Sequence
-from dataclasses import replace
 
 from .types import Person
+
+
+def moved(person: Person, position: tuple[float, float]) -> Person:
+    """``person`` at ``position`` [m] (a copy; the fields were validated already)."""
+    new = copy.copy(person)
+    object.__setattr__(new, "position", position)
+    return new
 
 
 class TrackHold:
@@ -24,15 +33,23 @@ class TrackHold:
         """Forget every sighting."""
         self._last: dict[int | str, tuple[Person, float]] = {}
 
-    def update(self, people: Sequence[Person], t: float | None) -> tuple[list[Person], list]:
+    def update(
+        self,
+        people: Sequence[Person],
+        t: float | None,
+        near: tuple[float, float] = (0.0, 0.0),
+        limit: int | None = None,
+    ) -> tuple[list[Person], list]:
         """``people`` plus the held ones predicted to time ``t`` [s], and the held ids.
 
-        Without a time (``t`` None) nothing can be predicted: the input is returned as is.
+        At most ``limit`` held people are returned, the nearest to ``near`` [m] (the filter
+        considers only its K nearest anyway; this bounds the tick's cost). Without a time
+        (``t`` None) nothing can be predicted: the input is returned as is.
         """
         if t is None or self.hold_time <= 0.0:
             return list(people), []
         seen = {person.id for person in people}
-        held: list[Person] = []
+        held: list[tuple[float, Person]] = []
         for pid, (person, sighted) in list(self._last.items()):
             if pid in seen:
                 continue
@@ -42,10 +59,15 @@ class TrackHold:
                 continue
             x, y = person.position
             vx, vy = person.velocity
-            held.append(replace(person, position=(x + vx * age, y + vy * age)))
+            position = (x + vx * age, y + vy * age)
+            held.append((math.dist(position, near), moved(person, position)))
         for person in people:
             self._last[person.id] = (person, t)
-        return [*people, *held], [person.id for person in held]
+        if limit is not None and len(held) > limit:
+            held.sort(key=lambda item: item[0])
+            del held[limit:]
+        kept = [person for _, person in held]
+        return [*people, *kept], [person.id for person in kept]
 
 
-__all__ = ["TrackHold"]
+__all__ = ["TrackHold", "moved"]

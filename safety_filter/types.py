@@ -24,7 +24,7 @@ def _finite(owner: str, name: str, value: object) -> float:
         raise InvalidInputError(where, f"expected a number, got {value!r}")
     try:
         number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:  # OverflowError: an int beyond float
         raise InvalidInputError(where, f"expected a number, got {value!r}") from err
     if not math.isfinite(number):
         raise InvalidInputError(where, f"must be finite, got {number}")

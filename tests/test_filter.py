@@ -106,8 +106,8 @@ def test_non_finite_qp_data_gives_a_flagged_stop():
     filt = fresh("go1")
     build = filt.builder.build
 
-    def poisoned(data):
-        problem = build(data)
+    def poisoned(data, *args):
+        problem = build(data, *args)
         problem.h[-1] = math.nan  # a soft row: the hard-row check alone would not see it
         return problem
 

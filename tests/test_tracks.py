@@ -40,3 +40,17 @@ def test_track_hold_is_validated_and_can_be_switched_off():
     filt = SafetyFilter(FilterConfig(robot="go1", track_hold=0.0))
     filt.step(Command(0.5), RobotState(), [Person(1, (1.2, 0.0))], t=0.0)
     assert filt.step(Command(0.5), RobotState(), [], t=0.05).status == "free"
+
+
+def test_held_people_are_bounded_by_the_limit_nearest_first():
+    """500 people vanish at once: only the ``limit`` nearest to the robot are held (the filter
+    considers its K nearest anyway; this bounds the cost of a tick)."""
+    from safety_filter.tracks import TrackHold
+    from safety_filter.types import Person
+
+    hold = TrackHold(1.0)
+    crowd = [Person(i, (1.0 + i, 0.0)) for i in range(500)]
+    hold.update(crowd, 0.0)
+    people, held = hold.update([], 0.1, near=(0.0, 0.0), limit=20)
+    assert held == list(range(20))
+    assert [p.position for p in people] == [(1.0 + i, 0.0) for i in range(20)]

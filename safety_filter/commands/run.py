@@ -184,7 +184,7 @@ def run_on_platform(
     if scenario not in SCENARIOS:
         raise InvalidInputError("scenario", f"expected one of {', '.join(SCENARIOS)}")
     robot = PLATFORMS[platform_name]
-    safety_filter = make_filter(robot)
+    safety_filter = make_filter(robot, real_time=True)
     with ExitStack() as stack:
 
         def platform_base(start: RobotState) -> PlatformBase:

@@ -39,12 +39,18 @@ def fill_bounds(
     lb: NDArray[np.float64],
     ub: NDArray[np.float64],
     static: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    command_box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> None:
     """Write the variable bounds of this tick into ``lb``, ``ub`` (n,) (``static``: the
-    precomputed :func:`static_bounds`)."""
+    precomputed :func:`static_bounds`; ``command_box``: per-axis (low, high) (nu,) for every
+    block command, e.g. the nominal's direction)."""
     low, high = static if static is not None else static_bounds(layout, data.profile)
     lb[:] = low
     ub[:] = high
+    if command_box is not None:
+        n_cmd, blocks = layout.n_commands, layout.n_blocks
+        np.maximum(lb[:n_cmd], np.tile(command_box[0], blocks), out=lb[:n_cmd])
+        np.minimum(ub[:n_cmd], np.tile(command_box[1], blocks), out=ub[:n_cmd])
     yaw = layout.nu - 1
     lb[yaw] = max(lb[yaw], -data.yaw_bound)
     ub[yaw] = min(ub[yaw], data.yaw_bound)

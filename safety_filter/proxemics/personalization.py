@@ -259,11 +259,12 @@ class RubberSheet:
         """Names of the polynomial terms, in coefficient order."""
         return term_names(self.features)
 
-    def predict(self, *, strict: bool = False, **features: ArrayLike):
+    def predict(self, *, strict: bool = False, warn: bool = True, **features: ArrayLike):
         """R [cm] for ``features`` given by name in the paper's units; vectorised (broadcast).
 
-        Inputs outside :attr:`domain` are clamped with a DomainWarning, or raise
-        InvalidInputError when ``strict``. Non-finite inputs always raise. Scalars give a float.
+        Inputs outside :attr:`domain` are clamped (with a DomainWarning when ``warn``; the
+        filter's control loop clamps silently), or raise InvalidInputError when ``strict``.
+        Non-finite inputs always raise. Scalars give a float.
         """
         missing = [n for n in self.features if n not in features]
         extra = [n for n in features if n not in self.features]
@@ -275,11 +276,13 @@ class RubberSheet:
             )
         columns = []
         for name in self.features:
-            columns.append(self._in_domain(name, features[name], strict))
+            columns.append(self._in_domain(name, features[name], strict, warn))
         value = design_matrix(columns) @ np.asarray(self.coefficients)
         return float(value) if np.ndim(value) == 0 else value
 
-    def _in_domain(self, name: str, value: ArrayLike, strict: bool) -> NDArray[np.float64]:
+    def _in_domain(
+        self, name: str, value: ArrayLike, strict: bool, warn: bool
+    ) -> NDArray[np.float64]:
         array = np.asarray(value, dtype=float)
         if not np.all(np.isfinite(array)):
             raise InvalidInputError(name, "must be finite")
@@ -288,11 +291,14 @@ class RubberSheet:
             message = f"outside the validity domain [{lo:g}, {hi:g}] {FEATURE_UNITS[name]}"
             if strict:
                 raise InvalidInputError(name, message)
-            warnings.warn(f"{name} {message}; clamped", DomainWarning, stacklevel=3)
+            if warn:
+                warnings.warn(f"{name} {message}; clamped", DomainWarning, stacklevel=3)
             array = np.clip(array, lo, hi)
         return array
 
-    def predict_for(self, person: Person, robot_bearing: float, *, strict: bool = False) -> float:
+    def predict_for(
+        self, person: Person, robot_bearing: float, *, strict: bool = False, warn: bool = True
+    ) -> float:
         """Comfortable distance [m] for ``person`` with the robot at ``robot_bearing`` [rad].
 
         ``robot_bearing`` is the robot's bearing in the person's facing frame (0 straight ahead,
@@ -311,7 +317,7 @@ class RubberSheet:
                     f"Person.{attribute}", f"needed by the rubber-sheet row {self.features}"
                 )
             values[name] = value
-        return self.predict(strict=strict, **values) / 100.0
+        return self.predict(strict=strict, warn=warn, **values) / 100.0
 
     @cached_property
     def implausible_fraction(self) -> float:
@@ -538,13 +544,15 @@ def stop_distance_terms(
     *,
     model: RubberSheet | None = None,
     phi: float = GOLDEN_RATIO,
+    warn: bool = True,
 ) -> tuple[float, float]:
     """The preferred stop distance for an engaged ``person`` as ``offset + factor * d_safety``:
     (rubber-sheet prediction [m], 0) when a row applies (``model``, else :func:`select_model`),
     else (0, (1 + phi) / 2), the middle of the physical-interaction zone.
 
     Split from :func:`comfortable_stop_distance` so the filter's per-tick casadi function can
-    apply it to the safety distance it computes. ``robot_bearing`` as there [rad].
+    apply it to the safety distance it computes. ``robot_bearing`` as there [rad]; ``warn``:
+    warn when an attribute is clamped to the row's domain (the control loop clamps silently).
     """
     if not (math.isfinite(phi) and phi > 1.0):
         raise InvalidInputError("phi", f"must be finite and > 1, got {phi}")
@@ -552,7 +560,7 @@ def stop_distance_terms(
     if row is None:
         bearing_to_theta(robot_bearing)  # validates the bearing on every path
         return 0.0, (1.0 + phi) / 2.0
-    return row.predict_for(person, robot_bearing), 0.0
+    return row.predict_for(person, robot_bearing, warn=warn), 0.0
 
 
 def comfortable_stop_distance(

@@ -23,7 +23,9 @@ Definitions:
   the second difference of the world velocity [m/s^3];
 - ``mean_correction``: mean |(vx, vy) - nominal (vx, vy)| [m/s]; ``mean_yaw_rate_correction``
   likewise for wz [rad/s];
-- ``fallback_count``: ticks with status "stop"; ``invalid_input_count``: status "invalid_input";
+- ``fallback_count``: ticks with status "stop" other than late ones; ``late_count``: stops because
+  the solve overran the wall-clock ``time_limit`` (real-time runs only); ``invalid_input_count``:
+  status "invalid_input";
 - ``tick_time_*``: percentiles of the measured wall time of ``SafetyFilter.step`` [s].
 """
 
@@ -69,6 +71,7 @@ class Metrics:
     mean_correction: float
     mean_yaw_rate_correction: float
     fallback_count: int
+    late_count: int
     invalid_input_count: int
     status_counts: dict[str, int]
     tick_time_p50: float | None
@@ -193,6 +196,10 @@ def compute_metrics(log: RunLog) -> Metrics:
     yaw_correction = np.abs(command[:, 2] - nominal[:, 2]) if n else np.zeros(0)
 
     statuses = Counter(log.status)
+    late = sum(
+        tick["status"] == "stop" and str(tick.get("reason", "")).startswith("late:")
+        for tick in log.ticks
+    )
     counts = np.bincount(innermost, minlength=len(ZONE_NAMES)) if n else np.zeros(len(ZONE_NAMES))
     tick_time = log.tick_time
 
@@ -219,7 +226,8 @@ def compute_metrics(log: RunLog) -> Metrics:
         min_time_to_collision=_optional(min_ttc),
         mean_correction=float(np.mean(correction)) if n else 0.0,
         mean_yaw_rate_correction=float(np.mean(yaw_correction)) if n else 0.0,
-        fallback_count=statuses.get("stop", 0),
+        fallback_count=statuses.get("stop", 0) - late,
+        late_count=late,
         invalid_input_count=statuses.get("invalid_input", 0),
         status_counts=dict(sorted(statuses.items())),
         tick_time_p50=percentile(50),

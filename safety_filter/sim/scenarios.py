@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -254,13 +254,18 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def make_filter(robot: str = "scout_mini", config: Any = None) -> Any:
-    """A SafetyFilter for ``robot`` (paper settings), or built from ``config`` (a FilterConfig)."""
+def make_filter(robot: str = "scout_mini", config: Any = None, *, real_time: bool = False) -> Any:
+    """A SafetyFilter for ``robot`` (paper settings), or built from ``config`` (a FilterConfig).
+
+    Unless ``real_time``, the wall-clock ``time_limit`` is removed (only the solver's iteration
+    budget bounds a solve): a simulated outcome never depends on machine load.
+    """
     from .. import FilterConfig, SafetyFilter
 
     if robot not in ROBOTS:
         raise ConfigError(f"unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}")
-    return SafetyFilter(config if config is not None else FilterConfig(robot=robot))
+    config = config if config is not None else FilterConfig(robot=robot)
+    return SafetyFilter(config if real_time else replace(config, time_limit=None))
 
 
 def scenario_simulation(

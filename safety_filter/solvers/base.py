@@ -60,7 +60,8 @@ class Backend:
     ``backend.solve(problem, warm_start=x_prev)`` with a problem of the same shapes (and the
     same sparsity ``pattern``). Persistent backends update their data in place; generic ones
     solve cold. ``solve`` never raises for a numerical failure: it returns a FAILED result.
-    A solve longer than ``time_limit`` [s] is reported as TIME_LIMIT (its x is dropped).
+    A solve longer than ``time_limit`` [s] is reported as TIME_LIMIT (its x is dropped);
+    ``time_limit=None``: no wall-clock limit (only ``max_iterations``), for reproducible runs.
     """
 
     name: str = ""
@@ -68,8 +69,8 @@ class Backend:
     #: :data:`safety_filter.solvers.TOLERANCES` by ``make_backend``.
     tolerance: float = 1e-4
 
-    def __init__(self, *, time_limit: float = 0.02, max_iterations: int = 1000) -> None:
-        self.time_limit = float(time_limit)
+    def __init__(self, *, time_limit: float | None = 0.02, max_iterations: int = 1000) -> None:
+        self.time_limit = None if time_limit is None else float(time_limit)
         self.max_iterations = int(max_iterations)
         self.is_setup = False
 
@@ -87,7 +88,11 @@ class Backend:
         self, x, status: SolveStatus, iterations: int, solve_time: float, **kw
     ) -> SolveResult:
         """Common post-processing: non-finite x -> FAILED; too late -> TIME_LIMIT."""
-        if status is SolveStatus.SOLVED and solve_time > self.time_limit:
+        if (
+            status is SolveStatus.SOLVED
+            and self.time_limit is not None
+            and solve_time > self.time_limit
+        ):
             status = SolveStatus.TIME_LIMIT
         if x is not None:
             x = np.asarray(x, dtype=float).reshape(-1)

@@ -25,7 +25,7 @@ PLUGINS = ("daqp", "osqp", "qpoases")
 _INF = 1e30
 
 
-def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict:
+def _plugin_options(plugin: str, time_limit: float | None, max_iterations: int) -> dict:
     common = {"error_on_fail": False}
     if plugin == "osqp":
         return {
@@ -42,7 +42,7 @@ def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict
         return {
             **common,
             "printLevel": "none",
-            "CPUtime": time_limit,
+            **({} if time_limit is None else {"CPUtime": time_limit}),
             "nWSR": max_iterations,
             "sparse": False,
             "schur": False,
@@ -54,7 +54,7 @@ class CasadiBackend(Backend):
     """casadi conic with ``plugin``."""
 
     def __init__(
-        self, plugin: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+        self, plugin: str, *, time_limit: float | None = 0.02, max_iterations: int = 1000
     ) -> None:
         if casadi is None:
             raise MissingDependencyError("casadi", "solvers", "the casadi backends")

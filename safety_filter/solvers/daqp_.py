@@ -49,7 +49,7 @@ class DaqpBackend(Backend):
 
     name = "daqp"
 
-    def __init__(self, *, time_limit: float = 0.02, max_iterations: int = 1000) -> None:
+    def __init__(self, *, time_limit: float | None = 0.02, max_iterations: int = 1000) -> None:
         if daqp is None:
             from ..exceptions import MissingDependencyError
 
@@ -91,7 +91,8 @@ class DaqpBackend(Backend):
         model.setup(np.eye(n), self._transform(problem), self._rows, upper, lower)
         settings = model.settings
         settings["iter_limit"] = self.max_iterations
-        settings["time_limit"] = self.time_limit
+        if self.time_limit is not None:
+            settings["time_limit"] = self.time_limit
         model.settings = settings
         self._model = model
         self._shape = (n, m)

@@ -44,7 +44,7 @@ class OsqpBackend(Backend):
     name = "osqp"
 
     def __init__(
-        self, *, time_limit: float = 0.02, max_iterations: int = 4000, eps: float = 1e-6
+        self, *, time_limit: float | None = 0.02, max_iterations: int = 4000, eps: float = 1e-6
     ) -> None:
         if osqp is None:
             from ..exceptions import MissingDependencyError
@@ -82,7 +82,7 @@ class OsqpBackend(Backend):
             eps_rel=self.eps,
             polishing=True,
             max_iter=self.max_iterations,
-            time_limit=self.time_limit,
+            time_limit=0.0 if self.time_limit is None else self.time_limit,  # 0: none
             warm_starting=True,
         )
         self._shape = (n, m)

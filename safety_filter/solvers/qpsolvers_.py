@@ -29,7 +29,7 @@ class QpsolversBackend(Backend):
     """``qpsolvers.solve_problem`` with the given solver, cold."""
 
     def __init__(
-        self, solver: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+        self, solver: str, *, time_limit: float | None = 0.02, max_iterations: int = 1000
     ) -> None:
         if qpsolvers is None:
             raise MissingDependencyError("qpsolvers", "solvers", "the qpsolvers backends")

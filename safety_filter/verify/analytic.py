@@ -20,6 +20,7 @@ a violation.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 from typing import Any
 
@@ -39,7 +40,7 @@ _PROBE_DISTANCE = 2.0
 def _probe_filter(config: FilterConfig):
     from ..filter import SafetyFilter
 
-    return SafetyFilter(config)
+    return SafetyFilter(replace(config, time_limit=None))  # deterministic: no wall clock
 
 
 @lru_cache(maxsize=4096)

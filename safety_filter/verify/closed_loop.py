@@ -152,7 +152,7 @@ def simulate(case: Case, config: FilterConfig, plant: Plant):
         goal, cruise_speed=p["cruise_speed"], holonomic=config.profile.kinematics == "holonomic"
     )
     simulation = Simulation(
-        SafetyFilter(config),
+        SafetyFilter(replace(config, time_limit=None)),  # deterministic: no wall clock
         robot=start,
         people=[person],
         planner=planner,
