@@ -11,7 +11,9 @@ measured velocities, 0-500 people, warnings turned into errors. Per robot it cou
 - ``non_finite``: an output component is NaN or inf;
 - ``over_limits``: an output outside the profile's velocity range;
 - ``accel_jerk``: normal acceleration or jerk limit exceeded (finite differences of the
-  output) on a tick that is not an emergency stop and not the two ticks after one;
+  output) on a tick that is not an emergency stop and not the two ticks after one, and not
+  declared by the filter as an acceleration cut (``diagnostics["acceleration_cut"]``: a jerk
+  step that prevents a reversal through zero; those are counted as ``declared_cuts``);
 - ``stop_speeds_up``: an emergency stop tick where an axis speeds up or reverses through zero;
 - ``silent_pass``: a corrupted tick that must be rejected but was not ``invalid_input``;
 - ``false_reject``: a valid tick answered ``invalid_input``;
@@ -255,7 +257,7 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
         yaw = float(rng.uniform(-math.pi, math.pi))
         position = np.zeros(2)
         sent = np.zeros(profile.nu)
-        history: list[tuple[np.ndarray, str]] = []  # (output, status) of the episode
+        history: list[tuple] = []  # (output, status, result) of the episode
         first_velocity = None
         if rng.random() < 0.1:  # the robot is already moving (maybe beyond its limits)
             first_velocity = rng.uniform(-1.0, 1.0, 2) * float(rng.choice([0.5, 3.0, 1e5]))
@@ -321,12 +323,13 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
                 accel,
                 jerk,
                 sent,
+                result,
             )
             if status in ("free", "constrained"):
                 _judge_people(
                     tally, params, robot_state.position, out, yaw, profile, true_people, status
                 )
-            history.append((out, status))
+            history.append((out, status, result))
             sent = out if np.isfinite(out).all() else np.zeros(profile.nu)
             body = sent if profile.nu == 3 else np.array([sent[0], 0.0, sent[1]])
             c, s = math.cos(yaw), math.sin(yaw)
@@ -352,6 +355,7 @@ def _judge(
     accel,
     jerk,
     previous,
+    result,
 ):
     if not np.isfinite(out).all():
         tally.flag("non_finite", f"{label}: {out}")
@@ -367,14 +371,18 @@ def _judge(
         crossed = out * previous < -(TOLERANCE**2)
         if grew.any() or crossed.any():
             tally.flag("stop_speeds_up", f"{label}: {previous} -> {out}")
-    recent = [s for _, s in history[-2:]]
+    recent = [s for _, s, _ in history[-2:]]
     if status not in STOPS and len(history) >= 2 and not any(s in STOPS for s in recent):
         a_now = (out - history[-1][0]) / DT
         a_before = (history[-1][0] - history[-2][0]) / DT
         if np.any(np.abs(a_now) > accel + 1e-3) or np.any(
             np.abs(a_now - a_before) / DT > jerk * 1.01 + 1e-3
         ):
-            tally.flag("accel_jerk", f"{label}: a {a_before} -> {a_now}")
+            declared = (result, history[-1][2])
+            if any(r.diagnostics["acceleration_cut"] for r in declared):
+                tally.counts["declared_cuts"] += 1
+            else:
+                tally.flag("accel_jerk", f"{label}: a {a_before} -> {a_now}")
     if not must_reject:
         wanted = _axes(profile, nominal)
         sign = np.sign(wanted)
@@ -416,6 +424,11 @@ def report(tallies: list[Tally]) -> str:
     )
     for name in COUNTS:
         lines.append(f"| {name} | " + " | ".join(str(t.counts[name]) for t in tallies) + " |")
+    lines.append(
+        "| declared_cuts (jerk steps that prevent a reversal; not a breach) | "
+        + " | ".join(str(t.counts["declared_cuts"]) for t in tallies)
+        + " |"
+    )
     lines.append(
         "| statuses | "
         + " | ".join(", ".join(f"{k} {v}" for k, v in sorted(t.statuses.items())) for t in tallies)

@@ -90,7 +90,9 @@ class FilterResult:
             tick's input, held from their last sighting, :mod:`.tracks`),
             "active_constraints" (rows at their bound per part), "max_slack", "solver",
             "solver_status", "iterations", "build_time" [s], "solve_time" [s],
-            "tick_time" [s], "fallback" (what replaced the QP's command, "" if nothing).
+            "tick_time" [s], "fallback" (what replaced the QP's command, "" if nothing),
+            "acceleration_cut" (the shaping cut the acceleration, a jerk step, to avoid a
+            reversal through zero or an overshoot of the velocity range).
     """
 
     command: Command
@@ -331,6 +333,7 @@ class SafetyFilter:
                 record["fallback"] = f"translational target scaled by {scale:.3f} (braking monitor)"
                 status = FilterStatus.CONSTRAINED
         self.smoother.commit(proposal)
+        record["acceleration_cut"] = proposal.cut
         record["tick_time"] = time.perf_counter() - start
         return FilterResult(self._command(proposal.velocity), status, "", record)
 
@@ -450,6 +453,7 @@ def _diagnostics(record: dict) -> dict:
         "solve_time": record.get("solve_time", 0.0),
         "tick_time": record.get("tick_time", 0.0),
         "fallback": record.get("fallback", ""),
+        "acceleration_cut": record.get("acceleration_cut", False),
         "active_constraints": {},
         "max_slack": 0.0,
         "people": [],

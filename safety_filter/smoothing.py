@@ -46,12 +46,15 @@ class Proposal:
         velocity: (nu,) command [m/s, rad/s]. acceleration: (nu,) [m/s^2, rad/s^2].
         ok: ruckig planned it (False: the clipped acceleration-limited step was used instead).
         strong: planned at the emergency limits (the emergency stop).
+        cut: the executed acceleration was cut to keep the step inside its velocity box (a jerk
+            step: no reversal through zero, no overshoot of the velocity range).
     """
 
     velocity: NDArray[np.float64]
     acceleration: NDArray[np.float64]
     ok: bool = True
     strong: bool = False
+    cut: bool = False
 
 
 def direction_box(
@@ -158,9 +161,8 @@ class CommandSmoother:
     def _step(self, target: NDArray[np.float64], *, emergency: bool) -> Proposal:
         accel_limit, jerk_limit = self._limits[emergency]
         low, high = direction_box(self.velocity, target, self.lower, self.upper, stop=emergency)
-        start = feasible_acceleration(
-            self.velocity, self.acceleration, low, high, accel_limit, jerk_limit
-        )
+        limited = np.clip(self.acceleration, -accel_limit, accel_limit)
+        start = feasible_acceleration(self.velocity, limited, low, high, accel_limit, jerk_limit)
         inp = self._emergency if emergency else self._normal
         inp.current_velocity = self.velocity.tolist()
         inp.current_acceleration = start.tolist()
@@ -177,8 +179,9 @@ class CommandSmoother:
             move = np.clip(target - self.velocity, -accel_limit * self.dt, accel_limit * self.dt)
             velocity, acceleration = self.velocity + move, move / self.dt
         inside = np.clip(velocity, low, high)
+        cut = bool((start != limited).any() or (inside != velocity).any())
         acceleration = np.where(inside == velocity, acceleration, 0.0)
-        return Proposal(inside, acceleration, ok, strong=emergency)
+        return Proposal(inside, acceleration, ok, strong=emergency, cut=cut)
 
 
 __all__ = ["CommandSmoother", "Proposal", "direction_box", "feasible_acceleration"]
