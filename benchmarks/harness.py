@@ -1,6 +1,6 @@
 """The timing loop: every case (a backend on a problem set), in tick order, checked on every solve.
 
-Protocol (BENCHMARKING.md): ``time.perf_counter_ns`` around the solver call only, and the
+Protocol (docs/benchmarking.md section 3): ``time.perf_counter_ns`` around the solver call, and the
 thread's CPU time (``time.thread_time_ns``, which leaves out the time the process was preempted
 on a shared machine: wall time is what a control loop sees, CPU time what the solver costs);
 the first ``warmup`` solves of every chunk discarded; the garbage collector off while timing;

@@ -1,6 +1,6 @@
 """Unitree Go1 high-level UDP protocol: HighCmd/HighState codec and CRC (unitree_legged_sdk 3.8).
 
-Byte layouts, CRC and its "encryption" follow ``shared/design/PROTOCOLS.md``: little-endian,
+Byte layouts, CRC and its "encryption" follow ``docs/protocols.md`` (section 2): little-endian,
 packed; HighCmd is 129 bytes with a plain CRC, HighState 1087 bytes with an encrypted CRC.
 
 The CRC is CRC-32/MPEG-2 (polynomial 0x04C11DB7, initial value 0xFFFFFFFF, no reflection, no

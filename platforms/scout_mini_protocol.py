@@ -1,6 +1,6 @@
 """AgileX Scout Mini CAN protocol V2: frame ids and the codec of the frames this library uses.
 
-Standard 11-bit ids, 500 kbit/s, multi-byte fields big-endian, no checksum (``PROTOCOLS.md``).
+Standard 11-bit ids, 500 kbit/s, big-endian fields, no checksum (``docs/protocols.md`` section 3).
 Each frame is one fixed :mod:`struct` layout: the five frames and the motor frames are a handful of
 integers each, so a format string per frame is the shortest byte-exact description (a DBC file
 would add the Motorola start-bit convention and a cantools dependency to the codec for no gain).

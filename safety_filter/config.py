@@ -261,7 +261,7 @@ class RobotProfile:
 
 
 #: Preset profiles. Sources: robot_size, t1, t2 from the paper (Spurny et al. 2025, Eq. 1 and
-#: section 4); hardware speed ranges from PROTOCOLS.md (Scout Mini ugv_sdk: 3.0 m/s, 2.52 rad/s;
+#: section 4); hardware speeds from docs/protocols.md (Scout Mini ugv_sdk: 3.0 m/s, 2.52 rad/s;
 #: Go1 trot gait: vx -1.1..1.5, vy +-1.0, yaw +-4.0), here reduced to deployment limits; body
 #: sizes from the manufacturers' data sheets (Scout Mini 612 x 580 mm, Go1 645 x 280 mm).
 #: Accelerations, jerks and emergency limits are conservative engineering values (wheel-ground

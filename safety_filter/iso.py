@@ -1,4 +1,4 @@
-"""Separation distances from the safety standards (MODEL.md section 5). Inputs and outputs in SI.
+"""Separation distances from the safety standards (docs/model.md section 8). Inputs, outputs in SI.
 
 ISO 13855 (positioning of safeguards):  S = K T + C, evaluated in [mm] as the standard writes it.
 

@@ -8,7 +8,7 @@ compiled call, what the separation, comfort and speed-cap rows need:
   robot's predicted position, the row coefficients n_ik^T J_k and offsets n_ik . (p̄_k - J_k U_bar
   - q_ik) of the separation and comfort rows (:mod:`.constraints.separation`,
   :mod:`.constraints.comfort`);
-- the direction-dependent safety distance there (MODEL.md section 2, the same formula as
+- the direction-dependent safety distance there (docs/model.md section 3, the same formula as
   :func:`~.proxemics.zones.directional_safety_distance`) and the footprint's reach towards the
   person (support of the footprint over the heading change allowed while stopping);
 - the speed-limit field (paper Eq. 3-5, the formula of :func:`~.proxemics.speed_field.

@@ -1,4 +1,4 @@
-"""Go1 HighCmd/HighState codec and CRC, against PROTOCOLS.md (layouts, CRC facts, test vector)."""
+"""Go1 HighCmd/HighState codec and CRC, against docs/protocols.md section 2 (layouts, CRC)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def reference_crc(data: bytes) -> int:
 
 
 def test_published_crc_vector():
-    # PROTOCOLS.md: a HighCmd with only head FE EF and levelFlag 0xEE set has CRC 0xD8FC0F0B.
+    # docs/protocols.md section 2: HighCmd with only head FE EF and levelFlag 0xEE: CRC 0xD8FC0F0B.
     packet = b"\xfe\xef\xee" + bytes(126)
     assert packet_crc(packet) == 0xD8FC0F0B
     assert pack_high_cmd() == packet[:-4] + struct.pack("<I", 0xD8FC0F0B)
@@ -147,7 +147,7 @@ def test_high_state_round_trip_and_layout():
     assert len(packet) == 1087 and packet[:3] == b"\xfe\xef\xee"
     assert parse_high_state(packet) == state
     assert pack_high_state(parse_high_state(packet)) == packet
-    # offsets from PROTOCOLS.md
+    # offsets from docs/protocols.md section 2
     assert struct.unpack_from("<3f", packet, 22 + 16 + 12 + 12) == state.rpy
     assert packet[75 : 75 + 760] == state.motor_state
     assert packet[835 + 3] == 87  # bms.SOC

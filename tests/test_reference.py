@@ -1,4 +1,4 @@
-"""The CalculateZone-compatible function on hand-worked cases (MODEL.md section 4).
+"""The CalculateZone-compatible function on hand-worked cases (docs/model.md section 7).
 
 Conventions of the reference: ZED frame, only x and z used; the field is evaluated at (x, -z);
 sigma_0 = 1.4, so for a still person 2 sigma^2 = 3.92 and A = 1; still people have

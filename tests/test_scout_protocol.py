@@ -1,4 +1,4 @@
-"""Scout Mini CAN V2 codec, with the user manual's byte examples (PROTOCOLS.md)."""
+"""Scout Mini CAN V2 codec, with the user manual's byte examples (docs/protocols.md section 3)."""
 
 from __future__ import annotations
 

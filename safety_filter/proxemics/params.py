@@ -25,7 +25,7 @@ class ProxemicParams:
         robot_size: sensor origin to the robot's leading edge [m] (Go1 0.15, Scout Mini 0.20).
         f_v: velocity factor in [0, 1] (Eq. 1 and Eq. 5).
         phi: ratio between successive zone boundaries (Eq. 2).
-        f_lateral: direction factor abeam of a moving person (zones, MODEL.md section 2).
+        f_lateral: direction factor abeam of a moving person (zones, docs/model.md section 3).
         f_rear: direction factor behind a moving person.
         sigma_0: initial spread of the speed field [m] (Eq. 5; 1.4 in the experiments).
         amplitude: A of Eq. 3, the robot's maximum speed [m/s] (1.0 in the experiments).

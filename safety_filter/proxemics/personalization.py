@@ -11,7 +11,7 @@ Units at this module's boundary are the paper's: theta [deg], height [cm], age [
 The SI helpers (:meth:`RubberSheet.predict_for`, :func:`comfortable_stop_distance`) take and return
 metres and radians.
 
-Angle convention (MODEL.md section 6): the study's robot approached a participant facing forward
+Angle convention (docs/model.md section 6): the study robot approached a participant facing forward
 from theta = 225 deg (A) to -45 deg (G); 90 deg is straight ahead. For a robot at bearing ``beta``
 [rad] in the person's facing frame (0 straight ahead, counter-clockwise positive, so +pi/2 is the
 person's left) ``theta = 90 deg + degrees(beta)``: 0 deg is the person's right, 180 deg their left.

@@ -1,7 +1,7 @@
 """Compatibility with the authors' public code: ``ZoneCalculation.CalculateZone`` (GRIZoD-HRI).
 
 :func:`calculate_zone` returns the same ``(speed, closest_distance)`` as the original for the same
-tracked objects, its quirks included (MODEL.md section 4). It is for users migrating from that code
+tracked objects, quirks included (docs/model.md section 7). It is for users migrating from that code
 and for comparing against it; the library's own model is :func:`~safety_filter.proxemics.
 speed_limit`, which follows the paper instead. Differences from the paper, kept on purpose here:
 

@@ -77,7 +77,7 @@ def comfort_zones(d_safety: float, *, count: int = 5, phi: float = GOLDEN_RATIO)
 
 
 def direction_factor(alpha: ArrayLike, *, f_lateral: float = 0.2, f_rear: float = 0.0):
-    """Direction factor k(alpha) of a moving person's zones (MODEL.md section 2).
+    """Direction factor k(alpha) of a moving person's zones (docs/model.md section 3).
 
     ``alpha`` is the robot's bearing in the person's motion frame [rad] (0 straight ahead).
     k is 1 ahead, ``f_lateral`` abeam and ``f_rear`` behind, linear in |alpha| in between, and

@@ -3,7 +3,7 @@
 The constraint matrix [G; I] keeps the structure given by ``problem.pattern`` (every entry that
 may be non-zero in some tick), so each tick only its values change (``update(Ax=...)``) and the
 KKT factorisation's symbolic part is reused. Polishing is on: without it OSQP's answers at these
-tolerances are off by ~1e-3 (BENCHMARKING.md).
+tolerances are off by ~1e-3 (docs/benchmarking.md section 4).
 """
 
 from __future__ import annotations

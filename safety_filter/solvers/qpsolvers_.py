@@ -20,7 +20,8 @@ except ImportError:  # pragma: no cover - optional dependency
 #: Accuracy settings passed to the solver (qpsolvers forwards them): ADMM needs tightening.
 SETTINGS = {
     "osqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "polishing": True, "max_iter": 20000},
-    # BENCHMARKING.md: ProxQP without its duality-gap check reported wrong answers as solved.
+    # ProxQP without its duality-gap check reported wrong answers as solved
+    # (docs/benchmarking.md section 4).
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "check_duality_gap": True},
 }
 

@@ -6,8 +6,8 @@ the robot, at every tick, at least
 
     budget = required(v, alpha) + braking bound(c)
 
-from the person (sensor origin to centroid): the braking row (FILTER.md) lets the robot close at
-c only while its reaction travel and jerk-limited stop, bounded by
+from the person (sensor origin to centroid): the braking row (docs/filter.md section 3) lets the
+robot close at c only while its reaction travel and jerk-limited stop, bounded by
 ``stopping_distance_bound(c, t1, a_b, j_b)``, fit in the margin beyond the filter's required
 distance (d_safety of Eq. 1 with the direction factor, plus the footprint beyond
 ``robot_size``), which is read from the real filter's diagnostics. All of these are the filter's

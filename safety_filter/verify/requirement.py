@@ -9,7 +9,7 @@ reaction time T_r and its jerk-limited stop (ruckig, exact).
   :func:`safety_filter.iso.iso15066_separation`, with the person's speed as measured in the case.
 - ISO 13855 (``S = K T + C``) with T = T_r + T_s(v) the reaction plus stopping time of the robot at
   its speed v. The standard's K is the person's approach speed; here it is the case's human speed
-  (MODEL.md section 5: K -> v_rel), capped by the declared maximum (1.6 m/s; 2.0 m/s while
+  (docs/model.md section 8: K -> v_rel), capped by the declared maximum (1.6 m/s; 2.0 m/s while
   S <= 0.5 m). With the human speed equal to the standard's K the human part is exactly
   :func:`safety_filter.iso.iso13855_distance`. ISO 13855 positions a safeguard of a stationary
   machine; a mobile robot also travels towards the person, so its reaction travel S_r and

@@ -20,7 +20,7 @@ from ..iso import intrusion_distance
 APPROACHES: tuple[str, ...] = ("tracker", "parallel", "orthogonal")
 
 #: Intrusion distance C [m] of a 3-D person tracker that measures the body centroid: the
-#: paper's Eq. 1 maps ISO 13855's C to the body radius r_p = 0.45 m (MODEL.md section 5).
+#: paper's Eq. 1 maps ISO 13855's C to the body radius r_p = 0.45 m (docs/model.md section 8).
 TRACKER_INTRUSION: float = 0.45
 
 
