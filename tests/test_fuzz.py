@@ -1,0 +1,77 @@
+"""The contract fuzz (benchmarks/fuzz.py), a short seeded run per robot: every count is 0."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "fuzz.py"
+
+
+def load_fuzz():
+    spec = importlib.util.spec_from_file_location("benchmarks_fuzz", PATH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+fuzz = load_fuzz()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_a_short_fuzz_finds_no_breach_of_the_contract(robot):
+    tally = fuzz.run_robot(robot, 400, seed=3)
+    assert tally.ticks >= 400 and tally.corrupted > 20
+    assert {name: tally.counts[name] for name in fuzz.COUNTS} == dict.fromkeys(fuzz.COUNTS, 0), (
+        tally.examples
+    )
+    # the run exercised the interesting statuses
+    assert tally.statuses["invalid_input"] > 0 and tally.statuses["constrained"] > 0
+
+
+def test_the_fuzz_counts_a_breach():
+    """The harness can fail: a filter that passes a NaN nominal through is a silent pass."""
+    tally = fuzz.Tally("scout_mini")
+    profile = fuzz.FilterConfig(robot="scout_mini").profile
+    import numpy as np
+
+    out = np.array([0.5, 0.0])
+    fuzz._judge(
+        tally,
+        profile,
+        out,
+        "free",
+        [],
+        fuzz.Command(0.5),
+        True,
+        "nominal.vx",
+        np.array(profile.min_velocity),
+        np.array(profile.max_velocity),
+        np.array(profile.max_acceleration),
+        np.array(profile.max_jerk),
+        np.zeros(2),
+        None,
+    )
+    assert tally.counts["silent_pass"] == 1
+    fuzz._judge(
+        tally,
+        profile,
+        np.array([3.0, 0.0]),
+        "stop",
+        [(out, "free", None)],
+        fuzz.Command(0.5),
+        False,
+        "clean",
+        np.array(profile.min_velocity),
+        np.array(profile.max_velocity),
+        np.array(profile.max_acceleration),
+        np.array(profile.max_jerk),
+        out,
+        None,
+    )
+    assert tally.counts["over_limits"] == 1 and tally.counts["stop_speeds_up"] == 1
