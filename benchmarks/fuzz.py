@@ -45,6 +45,7 @@ import numpy as np
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 from safety_filter.proxemics.speed_field import PeopleArrays, person_fields
 from safety_filter.sim.metrics import MOVING_TOWARDS
+from safety_filter.tracks import moved
 
 DT = 0.05
 COUNTS = (
@@ -261,17 +262,23 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
         first_velocity = None
         if rng.random() < 0.1:  # the robot is already moving (maybe beyond its limits)
             first_velocity = rng.uniform(-1.0, 1.0, 2) * float(rng.choice([0.5, 3.0, 1e5]))
+        start_people = [Person(i, tuple(q), tuple(v), **a, engaged=e) for i, q, v, a, e in scene]
         nominal = Command.zero()
         last_t = None
         untimed = rng.random() < 0.05
         for step in range(int(rng.integers(60, 300))):
             t = step * DT
             true_people = [
-                Person(i, tuple(q + v * t), tuple(v), **a, engaged=e) for i, q, v, a, e in scene
+                moved(p, (p.position[0] + p.velocity[0] * t, p.position[1] + p.velocity[1] * t))
+                for p in start_people
             ]
             seen = [
-                replace(
-                    p, position=tuple(np.subtract(p.position, np.multiply(p.velocity, latency)))
+                moved(
+                    p,
+                    (
+                        p.position[0] - p.velocity[0] * latency,
+                        p.position[1] - p.velocity[1] * latency,
+                    ),
                 )
                 for p in true_people
             ]

@@ -8,7 +8,6 @@ diagnostics ("held_people").
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 
@@ -17,8 +16,9 @@ from .types import Person
 
 def moved(person: Person, position: tuple[float, float]) -> Person:
     """``person`` at ``position`` [m] (a copy; the fields were validated already)."""
-    new = copy.copy(person)
-    object.__setattr__(new, "position", position)
+    new = object.__new__(Person)
+    new.__dict__.update(person.__dict__)
+    new.__dict__["position"] = position
     return new
 
 
@@ -49,7 +49,7 @@ class TrackHold:
         if t is None or self.hold_time <= 0.0:
             return list(people), []
         seen = {person.id for person in people}
-        held: list[tuple[float, Person]] = []
+        held: list[tuple[float, tuple[float, float], Person]] = []
         for pid, (person, sighted) in list(self._last.items()):
             if pid in seen:
                 continue
@@ -60,13 +60,13 @@ class TrackHold:
             x, y = person.position
             vx, vy = person.velocity
             position = (x + vx * age, y + vy * age)
-            held.append((math.dist(position, near), moved(person, position)))
+            held.append((math.dist(position, near), position, person))
         for person in people:
             self._last[person.id] = (person, t)
         if limit is not None and len(held) > limit:
             held.sort(key=lambda item: item[0])
             del held[limit:]
-        kept = [person for _, person in held]
+        kept = [moved(person, position) for _, position, person in held]
         return [*people, *kept], [person.id for person in kept]
 
 
