@@ -75,6 +75,20 @@ def test_csv_with_and_without_velocity(tmp_path):
     assert person.id == 3
 
 
+def test_an_unknown_heading_is_interpolated_from_the_known_ones(tmp_path):
+    rows = ["0,p,0,0,1,0,3.0", "1,p,1,0,1,0,", "2,p,2,0,1,0,-3.0", "3,p,3,0,1,0,-2.9"]
+    tracks = read_csv_tracks(write(tmp_path, "h.csv", "t,id,x,y,vx,vy,heading\n" + "\n".join(rows)))
+    heading = {t: tracks.people(t)[0].heading for t in (0.0, 1.0, 1.5, 2.5, 3.0)}
+    # The empty cell at t = 1 does not spread: every later heading is known.
+    assert None not in heading.values()
+    # 3.0 -> -3.0 rad turns the short way, through pi (not through 0).
+    assert abs(heading[1.0]) == pytest.approx(math.pi, abs=0.01)
+    assert heading[1.5] == pytest.approx(math.remainder(3.0 + 0.75 * (2 * math.pi - 6.0), math.tau))
+    assert heading[2.5] == pytest.approx(-2.95) and heading[3.0] == pytest.approx(-2.9)
+    unknown = "t,id,x,y,vx,vy,heading\n0,q,0,0,1,0,\n1,q,1,0,1,0,\n"
+    assert read_csv_tracks(write(tmp_path, "u.csv", unknown)).people(0.5)[0].heading is None
+
+
 @pytest.mark.parametrize(
     ("text", "pattern"),
     [

@@ -14,7 +14,7 @@ CSV track format (this library's own, for recorded tracks)::
   position [m] in one world frame; optional ``vx``, ``vy`` velocity [m/s] and ``heading`` body
   orientation [rad]. The header row is required; the optional columns are all-or-nothing per
   column (present in the header means present in every row; an empty ``heading`` cell means
-  "unknown").
+  "unknown": the heading there is interpolated from the person's known headings).
 - Rows may come in any order; each track's samples are sorted by time.
 
 Tracks are interpolated linearly to any query time. Velocities not given in the file are
@@ -104,13 +104,12 @@ class Tracks:
                 continue
             pos = _interp(t, track.t, track.position)
             vel = _interp(t, track.t, track.velocity)
-            heading = float(np.interp(t, track.t, np.unwrap(track.heading)))
             out.append(
                 Person(
                     id=track.id,
                     position=(pos[0] + offset[0], pos[1] + offset[1]),
                     velocity=(vel[0], vel[1]),
-                    heading=None if math.isnan(heading) else heading,
+                    heading=_interp_heading(t, track.t, track.heading),
                 )
             )
         return out
@@ -122,6 +121,15 @@ class Tracks:
 
 def _interp(t: float, times: NDArray, values: NDArray) -> tuple[float, float]:
     return (float(np.interp(t, times, values[:, 0])), float(np.interp(t, times, values[:, 1])))
+
+
+def _interp_heading(t: float, times: NDArray, heading: NDArray) -> float | None:
+    """Heading [rad] at ``t`` [s] from the known (finite) samples only, unwrapped so it turns
+    the short way; held at the first/last known value outside them; None when none is known."""
+    known = np.isfinite(heading)
+    if not known.any():
+        return None
+    return math.remainder(float(np.interp(t, times[known], np.unwrap(heading[known]))), math.tau)
 
 
 def finite_difference_velocity(t: NDArray, position: NDArray) -> NDArray:
