@@ -12,6 +12,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
+import tomli_w
+
 from .exceptions import ConfigError
 from .proxemics.params import PAPER_ROBOT_SIZE, ProxemicParams
 
@@ -65,22 +67,13 @@ def load_toml(path: str | Path) -> dict:
         raise ConfigError(f"cannot read {path}: {err}") from err
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (tuple, list)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise ConfigError(f"cannot write {value!r} to TOML")
-
-
-def _toml_table(name: str, data: dict) -> str:
-    lines = [f"[{name}]"] if name else []
-    lines += [f"{key} = {_toml_value(value)}" for key, value in data.items() if value is not None]
-    return "\n".join(lines) + "\n"
+def _without_none(data: dict) -> dict:
+    """``data`` without its None values (TOML has no null), recursively."""
+    return {
+        key: _without_none(value) if isinstance(value, dict) else value
+        for key, value in data.items()
+        if value is not None
+    }
 
 
 @dataclass(frozen=True)
@@ -467,10 +460,12 @@ class FilterConfig:
             "track_hold": self.track_hold,
             "native": self.native,
         }
-        text = _toml_table("", top)
-        text += "\n" + _toml_table("robot", self.profile.to_dict())
-        text += "\n" + _toml_table("weights", asdict(self.weights))
-        text += "\n" + _toml_table("proxemics", asdict(self.proxemics))
+        tables = {
+            "robot": self.profile.to_dict(),
+            "weights": asdict(self.weights),
+            "proxemics": asdict(self.proxemics),
+        }
+        text = tomli_w.dumps(_without_none({**top, **tables}))
         if path is not None:
             Path(path).write_text(text, encoding="utf-8")
         return text

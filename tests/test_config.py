@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -101,3 +102,11 @@ def test_unreadable_toml_is_a_config_error(tmp_path):
         FilterConfig.from_toml(path)
     with pytest.raises(ConfigError):
         FilterConfig.from_toml(tmp_path / "missing.toml")
+
+
+def test_toml_round_trip_of_names_with_newlines_and_control_characters(tmp_path):
+    profile = replace(RobotProfile.preset("scout_mini"), name='scout\nmini\t"1"\\\x01')
+    config = FilterConfig(robot=profile, personalization="rows\n.toml")
+    path = tmp_path / "filter.toml"
+    config.to_toml(path)
+    assert FilterConfig.from_toml(path) == config

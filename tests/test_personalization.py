@@ -263,7 +263,7 @@ def test_toml_round_trip(tmp_path):
     samples = _synthetic(
         features, RubberSheet.from_table(features, "male").coefficients, 60, 2.0, 5
     )
-    fitted, _ = RubberSheet.fit(samples, features, group='lab "B"')
+    fitted, _ = RubberSheet.fit(samples, features, group='lab "B"\nroom\t2\\\x01')
     path = tmp_path / "row.toml"
     fitted.save(path)
     loaded = RubberSheet.load(path)

@@ -34,6 +34,7 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import tomli_w
 from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ConfigError, DomainWarning, InvalidInputError
@@ -445,23 +446,12 @@ class RubberSheet:
 
     def save(self, path: str | Path) -> None:
         """Write the row as a small TOML file (loaded by :meth:`load`)."""
-        lines = [
-            "# Rubber-sheet row: R [cm] = coefficients . terms",
-            "# units: theta [deg], height [cm], age [years]",
-            f"# terms: {', '.join(self.term_names)}",
-            f"features = [{', '.join(_toml_str(f) for f in self.features)}]",
-            f"group = {_toml_str(self.group)}",
-            f"coefficients = [{', '.join(repr(c) for c in self.coefficients)}]",
-        ]
-        if self.rmse is not None:
-            lines.append(f"rmse_cm = {float(self.rmse)!r}")
-        if self.r2 is not None:
-            lines.append(f"r2 = {float(self.r2)!r}")
-        lines.append("")
-        lines.append("[domain]")
-        for name, (lo, hi) in self.domain.items():
-            lines.append(f"{name} = [{lo!r}, {hi!r}]")
-        Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+        header = (
+            "# Rubber-sheet row: R [cm] = coefficients . terms\n"
+            "# units: theta [deg], height [cm], age [years]\n"
+            f"# terms: {', '.join(self.term_names)}\n"
+        )
+        Path(path).write_text(header + tomli_w.dumps(self.to_mapping()), encoding="utf-8")
 
     @classmethod
     def load(cls, path: str | Path) -> RubberSheet:
@@ -471,11 +461,6 @@ class RubberSheet:
         except (OSError, tomllib.TOMLDecodeError) as err:
             raise ConfigError(f"cannot read rubber-sheet file {path}: {err}") from err
         return cls.from_mapping(body)
-
-
-def _toml_str(text: str) -> str:
-    escaped = text.replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{escaped}"'
 
 
 def bearing_to_theta(robot_bearing: float) -> float:
