@@ -7,7 +7,8 @@ and where they come from are documented on :data:`PROFILES`.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+import os
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
@@ -230,23 +231,47 @@ class RobotProfile:
         return PROFILES[name]
 
     @classmethod
+    def load(cls, robot: str | Path) -> RobotProfile:
+        """The preset named ``robot``, or the profile in the TOML file ``robot`` (``*.toml``)."""
+        if str(robot).endswith(".toml"):
+            return cls.from_toml(robot)
+        if not isinstance(robot, str) or robot not in PROFILES:
+            raise ConfigError(
+                f"unknown robot {str(robot)!r}; expected one of {sorted(PROFILES)} "
+                "or a robot profile file ending in .toml"
+            )
+        return PROFILES[robot]
+
+    @classmethod
     def from_dict(cls, data: dict) -> RobotProfile:
-        """A profile from a mapping; ``base = "<preset>"`` starts from a preset."""
+        """A profile from a mapping; ``base = "<preset>"`` starts from a preset and the other
+        keys replace its values, else every key without a default must be given."""
         data = dict(data)
         base = data.pop("base", None)
         _reject_unknown(cls, data)
         if base is not None:
             return replace(cls.preset(base), **data)
-        try:
-            return cls(**data)
-        except TypeError as err:
-            raise ConfigError(f"RobotProfile: {err}") from err
+        required = [item.name for item in fields(cls) if item.default is MISSING]
+        missing = [name for name in required if name not in data]
+        if missing:
+            label = f" {data['name']!r}" if "name" in data else ""
+            raise ConfigError(
+                f"robot profile{label}: missing keys {missing}; give them, or start from a "
+                f"preset with base = one of {sorted(PROFILES)}"
+            )
+        return cls(**data)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> RobotProfile:
         """Read a profile from a TOML file (top-level keys or a [robot] table)."""
         data = load_toml(path)
-        return cls.from_dict(data.get("robot", data))
+        robot = data.get("robot", data)
+        if not isinstance(robot, dict):
+            raise ConfigError(f"{path}: robot must be a table of RobotProfile keys")
+        try:
+            return cls.from_dict(robot)
+        except ConfigError as err:
+            raise ConfigError(f"{path}: {err}") from None
 
     def to_dict(self) -> dict:
         """The profile as a plain mapping (tuples as lists)."""
@@ -330,7 +355,8 @@ class FilterConfig:
     """Settings of :class:`~safety_filter.filter.SafetyFilter`.
 
     Attributes:
-        robot: preset name ("scout_mini", "go1") or a :class:`RobotProfile`.
+        robot: preset name ("scout_mini", "go1"), a robot profile TOML file (``*.toml``, see
+            :meth:`RobotProfile.from_toml`) or a :class:`RobotProfile`.
         dt: control period [s].
         horizon: number of plan steps N (of dt each).
         blocks: lengths [steps] of the plan's piecewise-constant command blocks (move
@@ -365,11 +391,12 @@ class FilterConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        if isinstance(self.robot, str):
-            set_(self, "robot", RobotProfile.preset(self.robot))
+        if isinstance(self.robot, (str, os.PathLike)):
+            set_(self, "robot", RobotProfile.load(self.robot))
         elif not isinstance(self.robot, RobotProfile):
             raise ConfigError(
-                f"FilterConfig.robot: expected a preset name or RobotProfile, got {self.robot!r}"
+                "FilterConfig.robot: expected a preset name, a .toml file or a RobotProfile, "
+                f"got {self.robot!r}"
             )
         set_(self, "dt", _check_number("FilterConfig", "dt", self.dt))
         for name, low, high in (("horizon", 1, 200), ("max_people", 1, 500)):
@@ -444,8 +471,16 @@ class FilterConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> FilterConfig:
-        """Read a configuration written by :meth:`to_toml` (or by hand)."""
-        return cls.from_dict(load_toml(path))
+        """Read a configuration written by :meth:`to_toml` or by hand (see
+        ``examples/config.toml``); a ``robot = "file.toml"`` is relative to this file."""
+        data = load_toml(path)
+        robot = data.get("robot")
+        if isinstance(robot, str) and robot.endswith(".toml"):
+            data["robot"] = str(Path(path).parent / robot)
+        try:
+            return cls.from_dict(data)
+        except ConfigError as err:
+            raise ConfigError(f"{path}: {err}") from None
 
     def to_toml(self, path: str | Path | None = None) -> str:
         """The configuration as TOML text; written to ``path`` when given."""

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+import re
+from dataclasses import fields, replace
+from pathlib import Path
 
 import pytest
 
@@ -110,3 +112,43 @@ def test_toml_round_trip_of_names_with_newlines_and_control_characters(tmp_path)
     path = tmp_path / "filter.toml"
     config.to_toml(path)
     assert FilterConfig.from_toml(path) == config
+
+
+def test_a_robot_profile_file_is_accepted_wherever_a_robot_is(tmp_path):
+    robot = tmp_path / "robot.toml"
+    robot.write_text('[robot]\nbase = "go1"\nname = "my_go1"\nmax_velocity = [1.0, 0.5, 1.5]\n')
+    for given in (str(robot), robot):
+        config = FilterConfig(robot=given)
+        assert config.profile.name == "my_go1" and config.profile.max_velocity == (1.0, 0.5, 1.5)
+        assert config.profile.kinematics == "holonomic"
+    (tmp_path / "filter.toml").write_text('robot = "robot.toml"\nhorizon = 10\n')
+    config = FilterConfig.from_toml(tmp_path / "filter.toml")  # relative to the config file
+    assert config.profile.name == "my_go1" and config.horizon == 10
+    with pytest.raises(ConfigError, match=r"unknown robot 'tank'.*\.toml"):
+        FilterConfig(robot="tank")
+
+
+def test_a_profile_without_base_names_its_missing_keys(tmp_path):
+    path = tmp_path / "hovercraft.toml"
+    path.write_text('name = "hovercraft"\nkinematics = "holonomic"\n')
+    with pytest.raises(ConfigError) as caught:
+        FilterConfig(robot=str(path))
+    message = str(caught.value)
+    assert "\n" not in message and "hovercraft" in message and "base" in message
+    for key in ("max_velocity", "footprint", "robot_size", "emergency_jerk"):
+        assert key in message
+    assert "kinematics" not in message.split("missing keys")[1]
+
+
+def test_the_example_configuration_names_every_key_and_gives_the_defaults():
+    path = Path(__file__).resolve().parents[1] / "examples" / "config.toml"
+    config = FilterConfig.from_toml(path)
+    default = FilterConfig()
+    for key, value in default.profile.to_dict().items():
+        expected = value if isinstance(value, str) else pytest.approx(value, rel=1e-9)
+        assert config.profile.to_dict()[key] == expected, key
+    assert replace(config, robot=default.profile) == default
+    text = path.read_text()
+    written = set(re.findall(r"^#? ?(\w+) =", text, flags=re.MULTILINE))
+    for cls in (FilterConfig, RobotProfile, Weights, ProxemicParams):
+        assert {item.name for item in fields(cls)} <= written, cls.__name__
