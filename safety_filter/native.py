@@ -11,8 +11,9 @@ compiler is available, else the function itself (the results are the same to rou
 - Every loaded library is checked against the virtual machine on a seeded input before use.
 - Modes (``FilterConfig.native``): "auto" (compile when a compiler exists, else the virtual
   machine, logged), "off", "require" (raise :class:`~.exceptions.NativeCodeError` when not
-  possible). The environment variable ``SAFETY_FILTER_NATIVE=off`` turns "auto" into "off"
-  (the test suite uses it; one test compiles a small function).
+  possible). The environment variable ``SAFETY_FILTER_NATIVE=off`` (or ``0``) turns "auto" into
+  "off" (the test suite uses it; one test compiles a small function); other values than off, 0
+  and auto are refused (:class:`~.exceptions.ConfigError`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .exceptions import NativeCodeError
+from .exceptions import ConfigError, NativeCodeError
 
 logger = logging.getLogger(__name__)
 
@@ -61,11 +62,21 @@ def compiler() -> str | None:
     return None
 
 
+#: Values of ``SAFETY_FILTER_NATIVE`` (case-insensitive): "off"/"0" turn "auto" off; "on", "1",
+#: "auto" or unset leave the mode as configured. Anything else is a ConfigError naming it.
+ENVIRONMENT_VALUES = ("", "auto", "on", "1", "off", "0")
+
+
 def effective_mode(mode: str) -> str:
     """``mode`` after the ``SAFETY_FILTER_NATIVE`` override ("off" turns "auto" off)."""
     if mode not in MODES:
         raise ValueError(f"native mode must be one of {MODES}, got {mode!r}")
-    if mode == "auto" and os.environ.get("SAFETY_FILTER_NATIVE", "").lower() in ("0", "off"):
+    given = os.environ.get("SAFETY_FILTER_NATIVE", "")
+    if given.strip().lower() not in ENVIRONMENT_VALUES:
+        raise ConfigError(
+            f"environment variable SAFETY_FILTER_NATIVE={given!r}: expected off, 0, on, 1 or auto"
+        )
+    if mode == "auto" and given.strip().lower() in ("0", "off"):
         return "off"
     return mode
 

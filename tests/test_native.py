@@ -87,6 +87,9 @@ def test_mode_is_validated_and_the_environment_turns_auto_off(monkeypatch):
     assert effective_mode("require") == "require"
     monkeypatch.setenv("SAFETY_FILTER_NATIVE", "on")
     assert effective_mode("auto") == "auto"
+    monkeypatch.setenv("SAFETY_FILTER_NATIVE", "bogus")
+    with pytest.raises(ConfigError, match="SAFETY_FILTER_NATIVE='bogus'"):
+        effective_mode("auto")
 
 
 @needs_compiler
