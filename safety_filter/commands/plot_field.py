@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 from ..exceptions import ConfigError
+from . import _args
+
+#: Image formats of ``--out`` (matplotlib writes them by suffix).
+IMAGE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -16,26 +19,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="draw the speed-limit field and zones around a (moving) person",
         description="Contours of the Gaussian speed-limit field (paper Eq. 3-5) with the zones.",
     )
-    parser.add_argument("--speed", type=float, default=1.0, help="person's speed [m/s] (default 1)")
     parser.add_argument(
-        "--heading", type=float, default=0.0, help="walking direction [deg] (default 0)"
+        "--speed", type=_args.non_negative, default=1.0, help="person's speed [m/s] (default 1)"
     )
-    parser.add_argument("--robot", default="scout_mini", help="paper settings of scout_mini or go1")
-    parser.add_argument("--extent", type=float, default=5.0, help="half-width of the picture [m]")
     parser.add_argument(
-        "--out", type=Path, default=Path("safety-filter-out") / "speed-field.png", help="image file"
+        "--heading", type=_args.finite, default=0.0, help="walking direction [deg] (default 0)"
+    )
+    parser.add_argument(
+        "--robot",
+        type=_args.robot,
+        default="scout_mini",
+        help="scout_mini (default), go1, or a robot profile file *.toml (its robot_size)",
+    )
+    parser.add_argument(
+        "--extent", type=_args.positive, default=5.0, help="half-width of the picture [m]"
+    )
+    parser.add_argument(
+        "--out",
+        type=_args.output_file(*IMAGE_SUFFIXES),
+        default=Path("safety-filter-out") / "speed-field.png",
+        help="image file (.png, .svg or .pdf; its folder must exist, default "
+        "./safety-filter-out/speed-field.png, created)",
     )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from .. import viz
-    from ..proxemics import ProxemicParams
+    from ..config import FilterConfig
     from ..types import Person
 
-    if not math.isfinite(args.speed) or args.speed < 0:
-        raise ConfigError(f"--speed must be a finite speed >= 0 [m/s], got {args.speed}")
-    params = ProxemicParams.paper(args.robot)
+    params = FilterConfig(robot=args.robot).proxemics
     heading = math.radians(args.heading)
     person = Person(
         "person",
@@ -44,10 +58,9 @@ def run(args: argparse.Namespace) -> int:
         heading,
     )
     try:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.parent.mkdir(parents=True, exist_ok=True)  # the default's folder
         viz.plot_speed_field(person, params, args.out, extent=args.extent)
     except OSError as err:
-        print(f"safety-filter plot-field: error: {err}", file=sys.stderr)
-        return 2
+        raise ConfigError(f"--out {args.out}: cannot write: {err.strerror or err}") from None
     print(f"wrote {args.out}")
     return 0
