@@ -64,15 +64,15 @@ def test_simulate_reports_progress_on_stderr(capsys):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["simulate", "--scenario", "moonwalk"], "unknown scenario 'moonwalk'"),
-        (["simulate", "--scenario", "crossing", "--robot", "r2d2"], "unknown robot"),
+        (["simulate", "--scenario", "moonwalk"], "invalid choice: 'moonwalk'"),
+        (["simulate", "--scenario", "crossing", "--robot", "r2d2"], "argument --robot"),
         (
             ["simulate", "--scenario", "crowd-replay", "--people-file", "/nonexistent.txt"],
-            "no such file",
+            "does not exist",
         ),
         (["simulate", "--scenario", "crossing", "--dropout", "1.5"], "dropout"),
         (["plot-field", "--speed", "-1"], "--speed"),
-        (["simulate", "--scenario", "crossing", "--people-file", "x.txt"], "scenario only"),
+        (["simulate", "--scenario", "crossing", "--people-file", __file__], "scenario only"),
         (["simulate", "--scenario", "crossing", "--duration", "-3"], "duration"),
     ],
 )

@@ -354,9 +354,12 @@ def test_cli_fit_predict_table(tmp_path, capsys):
     assert main(argv) == 0
     assert "warning: theta outside the validity domain" in capsys.readouterr().err
     assert main([*argv, "--strict"]) == 2
-    assert "theta: outside the validity domain" in capsys.readouterr().err
+    assert "--theta: outside the validity domain" in capsys.readouterr().err
     assert main(["personalize", "table"]) == 0
-    assert capsys.readouterr().out.count("\n") == 13
+    table = capsys.readouterr().out
+    assert table.count("\n") == 14
+    # rows whose predictions go negative say so
+    assert "-797..5234 cm" in table and "81% of its domain; not auto-selected" in table
 
 
 @pytest.mark.parametrize(

@@ -43,10 +43,13 @@ def test_run_through_simulated_robot_matches_simulate(platform, robot):
 def test_run_command_prints_metrics_and_writes_the_log(tmp_path, capsys):
     log = tmp_path / "run.jsonl"
     args = ["run", "--platform", "go1-sim", "--scenario", "crossing", "--duration", "0.5"]
-    code = main([*args, "--log", str(log)])
-    assert code == 0
-    metrics = json.loads(capsys.readouterr().out)
+    code = main([*args, "--log", str(log), "--json"])
+    body = json.loads(capsys.readouterr().out)
+    metrics = body["metrics"]
     assert metrics["scenario"] == "crossing" and metrics["ticks"] >= 10
+    # exit 1 exactly when the run reported faults, late ticks (a loaded machine) or a stop
+    trouble = body["platform_faults"] or body["late_ticks"] or metrics["fallback_count"]
+    assert code == (1 if trouble else 0)
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     assert lines[0]["type"] == "header" and lines[0]["platform"] == "go1-sim"
     assert lines[-1]["type"] == "end"

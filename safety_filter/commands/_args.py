@@ -79,12 +79,16 @@ def count(low: int) -> Callable[[str], int]:
 seed = count(0)
 
 
-def port(text: str) -> int:
-    """A UDP/TCP port number, 1..65535."""
-    value = count(1)(text)
-    if value > 65535:
-        raise argparse.ArgumentTypeError(f"must be a port number 1..65535, got {text!r}")
-    return value
+def port(low: int = 1) -> Callable[[str], int]:
+    """A UDP/TCP port number, ``low``..65535 (0 lets the system choose a local port)."""
+
+    def check(text: str) -> int:
+        value = count(low)(text)
+        if value > 65535:
+            raise argparse.ArgumentTypeError(f"must be a port number {low}..65535, got {text!r}")
+        return value
+
+    return check
 
 
 def output_file(*suffixes: str) -> Callable[[str], Path]:
@@ -121,6 +125,16 @@ def output_folder(text: str) -> Path:
     if not existing.is_dir() or not os.access(existing, os.W_OK):
         raise argparse.ArgumentTypeError(f"{text!r}: {str(existing)!r} is not a writable folder")
     return path
+
+
+def make_folder(path: Path, option: str) -> None:
+    """Create the output folder ``path`` given with ``option`` (ConfigError naming it if not)."""
+    from ..exceptions import ConfigError
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"{option} {path}: cannot create the folder: {err.strerror}") from None
 
 
 def input_file(text: str) -> Path:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+
+from ..exceptions import ConfigError
+from . import _args
 
 #: Where the demo writes its files unless ``--out`` says otherwise.
 DEFAULT_OUT = Path("safety-filter-out")
@@ -22,24 +24,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default ./{DEFAULT_OUT})"
+        "--out",
+        type=_args.output_folder,
+        default=DEFAULT_OUT,
+        help=f"output folder (default ./{DEFAULT_OUT}, created)",
     )
-    parser.add_argument("--robot", default=ROBOT, help="scout_mini (default) or go1")
+    parser.add_argument(
+        "--robot",
+        type=_args.robot,
+        default=ROBOT,
+        help="scout_mini (default), go1, or a robot profile file *.toml",
+    )
     parser.add_argument("--no-animation", action="store_true", help="skip the GIF")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import viz
+    from .. import FilterConfig, SafetyFilter, viz
     from ..sim import run_scenario
     from .simulate import summary_lines
 
     out: Path = args.out
+    config = FilterConfig(robot=args.robot)
+    robot = config.profile.name
     try:
         out.mkdir(parents=True, exist_ok=True)
-        result = run_scenario(SCENARIO, robot=args.robot, log_path=out / f"{SCENARIO}.jsonl")
+        result = run_scenario(
+            SCENARIO,
+            robot=robot,
+            log_path=out / f"{SCENARIO}.jsonl",
+            safety_filter=SafetyFilter(config),
+        )
         figure = out / f"{SCENARIO}.png"
-        viz.plot_run(result.log, figure, title=f"{SCENARIO} ({args.robot}): paper scenario 2")
+        viz.plot_run(result.log, figure, title=f"{SCENARIO} ({robot}): paper scenario 2")
         progression = out / f"{SCENARIO}-progression.png"
         viz.plot_progression(result.log, progression)
         (out / f"{SCENARIO}-metrics.json").write_text(result.metrics.to_json(indent=2) + "\n")
@@ -47,8 +64,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.no_animation:
             written.insert(2, viz.animate_run(result.log, out / f"{SCENARIO}.gif"))
     except OSError as err:
-        print(f"safety-filter demo: error: {err}", file=sys.stderr)
-        return 2
+        raise ConfigError(f"--out {out}: cannot write: {err.strerror or err}") from None
     print("safety-filter demo: a robot and a person walk towards each other (paper scenario 2)")
     for line in summary_lines(result.metrics):
         print("  " + line)

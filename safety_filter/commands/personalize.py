@@ -25,9 +25,12 @@ import sys
 import warnings
 from pathlib import Path
 
-from ..exceptions import ConfigError, DomainWarning, TrajectoryFormatError
-from ..proxemics.personalization import RubberSheet, table_rows
+import numpy as np
+
+from ..exceptions import ConfigError, DomainWarning, InvalidInputError, TrajectoryFormatError
+from ..proxemics.personalization import MEASURABLE_RANGE_CM, RubberSheet, table_rows
 from ..types import GENDERS
+from . import _args
 
 #: CSV column of each feature.
 COLUMNS: dict[str, str] = {"theta": "theta_deg", "height": "height_cm", "age": "age"}
@@ -41,24 +44,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
 
     fit = actions.add_parser("fit", help="fit a row to measured distances in a CSV file")
-    fit.add_argument("file", type=Path, help="CSV with theta_deg,height_cm,age,gender,distance_cm")
+    fit.add_argument(
+        "file", type=_args.input_file, help="CSV with theta_deg,height_cm,age,gender,distance_cm"
+    )
     fit.add_argument("--features", required=True, help="comma-separated, e.g. theta,height")
     fit.add_argument(
         "--group", default="custom", help="row name; female/male also keep only those rows"
     )
-    fit.add_argument("--test-fraction", type=float, default=0.3, help="held out (default 0.3)")
-    fit.add_argument("--seed", type=int, default=0, help="split seed (default 0)")
-    fit.add_argument("--out", type=Path, help="save the fitted row to this TOML file")
+    fit.add_argument(
+        "--test-fraction",
+        type=_args.in_range(0.0, 0.9),
+        default=0.3,
+        help="share held out, in [0, 0.9] (default 0.3)",
+    )
+    fit.add_argument("--seed", type=_args.seed, default=0, help="split seed >= 0 (default 0)")
+    fit.add_argument(
+        "--out",
+        type=_args.output_file(".toml"),
+        help="save the fitted row to this TOML file (its folder must exist)",
+    )
     fit.add_argument("--json", action="store_true", help="print JSON")
     fit.set_defaults(func=run_fit)
 
     predict = actions.add_parser("predict", help="comfortable distance R [cm] from a row")
     predict.add_argument("--features", help="comma-separated Table I features, e.g. theta,height")
     predict.add_argument("--group", default="whole", help="Table I group (whole/female/male)")
-    predict.add_argument("--row", type=Path, help="a row saved by 'fit --out' instead of Table I")
-    predict.add_argument("--theta", type=float, help="approach angle [deg] (90 = straight ahead)")
-    predict.add_argument("--height", type=float, help="body height [cm]")
-    predict.add_argument("--age", type=float, help="age [years]")
+    predict.add_argument(
+        "--row", type=_args.input_file, help="a row saved by 'fit --out' instead of Table I"
+    )
+    predict.add_argument(
+        "--theta", type=_args.finite, help="approach angle [deg] (90 = straight ahead)"
+    )
+    predict.add_argument("--height", type=_args.positive, help="body height [cm], > 0")
+    predict.add_argument("--age", type=_args.positive, help="age [years], > 0")
     predict.add_argument("--strict", action="store_true", help="reject inputs outside the domain")
     predict.add_argument("--json", action="store_true", help="print JSON")
     predict.set_defaults(func=run_predict)
@@ -139,7 +157,10 @@ def run_fit(args: argparse.Namespace) -> int:
         samples, features, group=args.group, test_fraction=args.test_fraction, seed=args.seed
     )
     if args.out:
-        sheet.save(args.out)
+        try:
+            sheet.save(args.out)
+        except OSError as err:
+            raise ConfigError(f"--out {args.out}: cannot write: {err.strerror or err}") from None
     if args.json:
         print(
             json.dumps(
@@ -174,26 +195,92 @@ def run_predict(args: argparse.Namespace) -> int:
     values = {name: given[name] for name in sheet.features}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DomainWarning)
-        distance = sheet.predict(strict=args.strict, **values)
+        try:
+            distance = sheet.predict(strict=args.strict, **values)
+        except InvalidInputError as err:  # err.field is a feature: name its option
+            raise ConfigError(f"--{err}") from None
     for warning in caught:
         print(f"safety-filter personalize: warning: {warning.message}", file=sys.stderr)
+    low, high = MEASURABLE_RANGE_CM
+    plausible = low <= distance <= high
+    if plausible and not sheet.usable:
+        print(
+            f"safety-filter personalize: warning: this row is never auto-selected (R^2 "
+            f"{sheet.r2:g}; R outside {low:g}-{high:g} cm on {sheet.implausible_fraction:.0%} "
+            "of its domain)",
+            file=sys.stderr,
+        )
+    if not plausible:
+        print(
+            f"safety-filter personalize: warning: R = {distance:.1f} cm lies outside the "
+            f"{low:g}-{high:g} cm the study could measure: not a usable distance (this row's "
+            f"predictions leave that range on {sheet.implausible_fraction:.0%} of its domain)",
+            file=sys.stderr,
+        )
     if args.json:
-        print(json.dumps({"features": values, "group": sheet.group, "distance_cm": distance}))
+        body = {"features": values, "group": sheet.group, "distance_cm": distance}
+        print(json.dumps({**body, "plausible": plausible}, allow_nan=False))
     else:
         shown = ", ".join(f"{name}={value:g}" for name, value in values.items())
-        print(f"R({shown}) = {distance:.1f} cm  [{'+'.join(sheet.features)} / {sheet.group}]")
+        flag = "" if plausible else "  IMPLAUSIBLE"
+        print(f"R({shown}) = {distance:.1f} cm  [{'+'.join(sheet.features)} / {sheet.group}]{flag}")
     return 0
+
+
+def predicted_range(sheet: RubberSheet) -> tuple[float, float]:
+    """Lowest and highest R [cm] the row predicts on a grid over its validity domain."""
+    axes = [np.linspace(*sheet.domain[name], 25) for name in sheet.features]
+    grid = np.meshgrid(*axes, indexing="ij")
+    values = sheet.predict(
+        **{name: g.ravel() for name, g in zip(sheet.features, grid, strict=True)}
+    )
+    return float(np.min(values)), float(np.max(values))
+
+
+def _table_note(row: RubberSheet) -> str:
+    """What a reader of a Table I row should know: implausible predictions, not auto-selected."""
+    low, high = MEASURABLE_RANGE_CM
+    notes = []
+    if row.implausible_fraction > 0:
+        notes.append(
+            f"R outside {low:g}-{high:g} cm on {row.implausible_fraction:.0%} of its domain"
+        )
+    if row.r2 is not None and row.r2 <= 0:
+        notes.append("R^2 <= 0")
+    if not notes:
+        return ""
+    return f"  ({'; '.join(notes)}{'' if row.usable else '; not auto-selected'})"
 
 
 def run_table(args: argparse.Namespace) -> int:
     rows = [RubberSheet.from_table(features, group) for features, group in table_rows()]
     if args.json:
-        print(json.dumps([{**row.to_mapping(), "usable": row.usable} for row in rows]))
+        body = []
+        for row in rows:
+            low, high = predicted_range(row)
+            body.append(
+                {
+                    **row.to_mapping(),
+                    "usable": row.usable,
+                    "predicted_cm": [low, high],
+                    "implausible_fraction": row.implausible_fraction,
+                }
+            )
+        print(json.dumps(body, allow_nan=False))
         return 0
-    print(f"{'features':<20} {'group':<7} {'RMSE':>6} {'R^2':>8}  coefficients a, b, c, ...")
+    print(
+        f"{'features':<20} {'group':<7} {'RMSE':>6} {'R^2':>8} {'R over domain':>17}"
+        "  coefficients a, b, c, ..."
+    )
     for row in rows:
         coefficients = ", ".join(f"{c:.10g}" for c in row.coefficients)
-        flag = "" if row.usable else "  (not auto-selected)"
+        low, high = predicted_range(row)
         label = f"{'+'.join(row.features):<20} {row.group:<7}"
-        print(f"{label} {row.rmse:6.2f} {row.r2:8.4f}  {coefficients}{flag}")
+        span = f"{low:.0f}..{high:.0f} cm"
+        print(f"{label} {row.rmse:6.2f} {row.r2:8.4f} {span:>17}  {coefficients}{_table_note(row)}")
+    print(
+        f"R in cm over each row's validity domain; the study measured "
+        f"{MEASURABLE_RANGE_CM[0]:g}-{MEASURABLE_RANGE_CM[1]:g} cm. Rows marked 'not "
+        "auto-selected' are never used by the filter (select_model)."
+    )
     return 0

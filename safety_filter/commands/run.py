@@ -5,8 +5,14 @@ simulation produce the nominal command, the SafetyFilter makes it safe, and a pl
 sends it to the robot (``go1-sim`` and ``scout-mini-sim`` start a simulated robot on loopback
 UDP or a python-can virtual bus; ``go1`` and ``scout-mini`` drive the real one). The robot's own
 feedback (its odometry and measured velocity) is the robot state the filter and the metrics see.
-Prints the run's metrics as JSON, and the platform's faults to stderr; ``--log`` writes the run
-log (JSON Lines) tick by tick. Closing, interrupted or failed, always leaves the robot stopped.
+Prints a summary of the run (``--json``: the metrics, the platform faults and the late ticks as
+one JSON object) and the platform's faults to stderr; ``--log`` writes the run log (JSON Lines)
+tick by tick. Closing, interrupted or failed, always leaves the robot stopped. Every argument is
+checked before the robot is connected.
+
+Exit codes: 0 the run went as planned; 1 the platform reported faults, ticks ran late (the loop
+missed its control period) or the filter fell back to a stop; 2 usage or input error; 130
+interrupted.
 """
 
 from __future__ import annotations
@@ -22,8 +28,9 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import InvalidInputError, PlatformError
+from ..exceptions import ConfigError, InvalidInputError, PlatformError
 from ..types import Command, RobotState
+from . import _args
 
 #: --platform choices -> robot profile.
 PLATFORMS: dict[str, str] = {
@@ -34,30 +41,35 @@ PLATFORMS: dict[str, str] = {
 }
 
 
-def _positive(text: str) -> float:
-    value = float(text)
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from ..sim.scenarios import SCENARIOS
+
     parser = subparsers.add_parser(
         "run",
         help="run a scenario through the filter to a (simulated or real) robot, in real time",
-        description=__doc__.split("\n\n")[1],
+        description="\n\n".join(__doc__.split("\n\n")[1:3]),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--platform", choices=tuple(PLATFORMS), required=True)
-    parser.add_argument("--scenario", required=True, help="scenario name (see `simulate`)")
-    parser.add_argument("--duration", type=_positive, help="longest run time [s]")
-    parser.add_argument("--seed", type=int, default=0, help="perception noise seed")
-    parser.add_argument("--people-file", type=Path, help="trajectory file for crowd-replay")
-    parser.add_argument("--log", type=Path, help="JSON Lines run log, written tick by tick")
+    parser.add_argument("--scenario", required=True, choices=SCENARIOS, help="scenario name")
+    parser.add_argument("--duration", type=_args.positive, help="longest run time [s]")
+    parser.add_argument("--seed", type=_args.seed, default=0, help="perception noise seed (>= 0)")
+    parser.add_argument(
+        "--people-file", type=_args.input_file, help="trajectory file for crowd-replay"
+    )
+    parser.add_argument(
+        "--log",
+        type=_args.output_file(".jsonl"),
+        help="JSON Lines run log, written tick by tick (its folder must exist)",
+    )
     parser.add_argument("--no-settle", action="store_true", help="run the full duration")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
     go1 = parser.add_argument_group("go1")
     go1.add_argument("--host", default="192.168.123.161", help="Go1 high-level address")
-    go1.add_argument("--port", type=int, default=8082, help="Go1 high-level UDP port")
-    go1.add_argument("--local-port", type=int, default=8080, help="local UDP port")
+    go1.add_argument("--port", type=_args.port(), default=8082, help="Go1 high-level UDP port")
+    go1.add_argument(
+        "--local-port", type=_args.port(0), default=8080, help="local UDP port (0: any)"
+    )
     scout = parser.add_argument_group("scout-mini")
     scout.add_argument("--channel", default="can0", help="CAN channel")
     scout.add_argument("--interface", default="socketcan", help="python-can interface")
@@ -212,6 +224,15 @@ def run_on_platform(
 
 
 def run(args: argparse.Namespace) -> int:
+    from .simulate import summary_lines
+
+    if args.people_file is not None and args.scenario != "crowd-replay":
+        raise ConfigError("--people-file applies to the crowd-replay scenario only")
+    if args.log is not None:
+        try:  # before the robot moves: a log that cannot be written stops the run here
+            args.log.touch()
+        except OSError as err:
+            raise ConfigError(f"--log {args.log}: cannot write: {err.strerror or err}") from None
     if args.platform == "go1":
         connection = {"host": args.host, "port": args.port, "local_port": args.local_port}
     elif args.platform == "scout-mini":
@@ -228,13 +249,23 @@ def run(args: argparse.Namespace) -> int:
         settle=not args.no_settle,
         connection=connection,
     )
-    if base.faults:
-        seen = ", ".join(f"{code} ({count} ticks)" for code, count in sorted(base.faults.items()))
+    faults = dict(sorted(base.faults.items()))
+    fallbacks = result.metrics.fallback_count
+    if faults:
+        seen = ", ".join(f"{code} ({count} ticks)" for code, count in faults.items())
         print(f"safety-filter run: platform faults: {seen}", file=sys.stderr)
     if base.late_ticks:
-        print(f"safety-filter run: {base.late_ticks} ticks ran late", file=sys.stderr)
-    print(json.dumps(result.metrics.to_dict(), indent=2))
-    return 0
+        print(
+            f"safety-filter run: {base.late_ticks} ticks ran late (missed the control period)",
+            file=sys.stderr,
+        )
+    if args.json:
+        body = {"platform": args.platform, "platform_faults": faults, "late_ticks": base.late_ticks}
+        print(json.dumps({**body, "metrics": result.metrics.to_dict()}, allow_nan=False))
+    else:
+        for line in summary_lines(result.metrics):
+            print(line)
+    return 1 if faults or base.late_ticks or fallbacks else 0
 
 
 __all__ = ["PLATFORMS", "PlatformBase", "limits_of", "run_on_platform"]

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
+import re
 import sys
-from pathlib import Path
 
 from ..exceptions import ConfigError
+from . import _args
 
 #: Display names of the robot profiles.
 ROBOT_NAMES: dict[str, str] = {"scout_mini": "Scout Mini", "go1": "Go1"}
@@ -23,30 +23,47 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run a scenario in closed loop and report its metrics",
         description="Scenarios: " + ", ".join(SCENARIOS) + ". Units: SI.",
     )
-    parser.add_argument("--scenario", required=True, help="scenario name (see above)")
+    parser.add_argument("--scenario", required=True, choices=SCENARIOS, help="scenario name")
     parser.add_argument(
-        "--robot", default="scout_mini", help=f"{' or '.join(ROBOTS)} (default scout_mini)"
+        "--robot",
+        type=_args.robot,
+        help=f"{' or '.join(ROBOTS)} (default scout_mini), or a robot profile file *.toml",
     )
     parser.add_argument(
-        "--people-file", type=Path, help="trajectory file (ETH/UCY .txt or CSV) for crowd-replay"
+        "--config",
+        type=_args.input_file,
+        help="filter settings TOML (see examples/config.toml); its robot unless --robot",
     )
     parser.add_argument(
-        "--seed", type=int, default=0, help="seed of perception noise/dropout (default 0)"
+        "--people-file",
+        type=_args.input_file,
+        help="trajectory file (ETH/UCY .txt or CSV) for crowd-replay",
     )
     parser.add_argument(
-        "--duration", type=float, help="simulated time [s] (default: the scenario's)"
-    )
-    parser.add_argument("--noise", type=float, default=0.0, help="position noise std per axis [m]")
-    parser.add_argument(
-        "--velocity-noise", type=float, default=0.0, help="velocity noise std [m/s]"
+        "--seed", type=_args.seed, default=0, help="seed of perception noise/dropout (default 0)"
     )
     parser.add_argument(
-        "--dropout", type=float, default=0.0, help="per-tick detection dropout [0, 1)"
+        "--duration", type=_args.positive, help="simulated time [s] (default: the scenario's)"
     )
     parser.add_argument(
-        "--latency", type=float, help="perception latency [s] (default: profile t1 - dt)"
+        "--noise", type=_args.non_negative, default=0.0, help="position noise std per axis [m]"
     )
-    parser.add_argument("--out", type=Path, help="folder for the log (.jsonl), metrics and figure")
+    parser.add_argument(
+        "--velocity-noise", type=_args.non_negative, default=0.0, help="velocity noise std [m/s]"
+    )
+    parser.add_argument(
+        "--dropout", type=_args.in_range(0.0, 0.99), default=0.0, help="per-tick dropout [0, 1)"
+    )
+    parser.add_argument(
+        "--latency",
+        type=_args.non_negative,
+        help="perception latency [s] (default: profile t1 - dt)",
+    )
+    parser.add_argument(
+        "--out",
+        type=_args.output_folder,
+        help="folder for the log (.jsonl), metrics and figure (created)",
+    )
     parser.add_argument(
         "--animate", action="store_true", help="also write a GIF animation to --out"
     )
@@ -102,22 +119,33 @@ def _progress(prefix: str):
     return report
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..sim import PerceptionSettings, run_scenario
-    from ..sim.scenarios import SCENARIOS
+def filter_config(args: argparse.Namespace):
+    """The FilterConfig of ``--config`` and ``--robot`` (default: the Scout Mini preset)."""
+    from ..config import FilterConfig
 
-    if args.scenario not in SCENARIOS:
-        raise ConfigError(
-            f"unknown scenario {args.scenario!r}; expected one of {', '.join(SCENARIOS)}"
-        )
+    if args.config is None:
+        return FilterConfig(robot=args.robot or "scout_mini")
+    if args.robot is not None:
+        raise ConfigError("give the robot either with --robot or in --config's robot key")
+    return FilterConfig.from_toml(args.config)
+
+
+def file_stem(*parts: str) -> str:
+    """A file-name stem from ``parts`` (robot names from a TOML file may hold any character)."""
+    return re.sub(r"[^\w.-]+", "_", "-".join(parts))
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import SafetyFilter
+    from ..sim import PerceptionSettings, run_scenario
+    from ..sim.perception import default_latency
+
     if args.people_file is not None and args.scenario != "crowd-replay":
         raise ConfigError("--people-file applies to the crowd-replay scenario only")
+    config = filter_config(args)
+    robot = config.profile.name
     perception = None
     if args.latency is not None or args.noise or args.velocity_noise or args.dropout:
-        from ..config import FilterConfig
-        from ..sim.perception import default_latency
-
-        config = FilterConfig(robot=args.robot)
         latency = (
             args.latency
             if args.latency is not None
@@ -125,13 +153,13 @@ def run(args: argparse.Namespace) -> int:
         )
         perception = PerceptionSettings(latency, args.noise, args.velocity_noise, args.dropout)
     out = args.out
+    stem = file_stem(args.scenario, robot)
     try:
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
-        stem = f"{args.scenario}-{args.robot}"
         result = run_scenario(
             args.scenario,
-            robot=args.robot,
+            robot=robot,
             seed=args.seed,
             duration=args.duration,
             people_file=args.people_file,
@@ -139,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             log_path=None if out is None else out / f"{stem}.jsonl",
             settle=not args.no_settle,
             progress=_progress("safety-filter simulate"),
+            safety_filter=SafetyFilter(config),
         )
         written = []
         if out is not None:
@@ -151,10 +180,9 @@ def run(args: argparse.Namespace) -> int:
                 viz.animate_run(result.log, out / f"{stem}.gif")
                 written.append(f"{stem}.gif")
     except OSError as err:
-        print(f"safety-filter simulate: error: {err}", file=sys.stderr)
-        return 2
+        raise ConfigError(f"--out {out}: cannot write: {err.strerror or err}") from None
     if args.json:
-        print(json.dumps(result.metrics.to_dict(), allow_nan=False))
+        print(result.metrics.to_json())
         return 0
     for line in summary_lines(result.metrics):
         print(line)

@@ -15,21 +15,7 @@ import sys
 from pathlib import Path
 
 from ..config import PROFILES
-from ..exceptions import ConfigError
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _count(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+from . import _args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -44,7 +30,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "the real robot go in a [verify] / [verify.plant] table of --config."
         ),
     )
-    parser.add_argument("--config", type=Path, help="filter settings TOML, optional [verify] table")
+    parser.add_argument(
+        "--config", type=_args.input_file, help="filter settings TOML, optional [verify] table"
+    )
     parser.add_argument("--robot", choices=sorted(PROFILES), help="robot profile (default: both)")
     parser.add_argument(
         "--standard",
@@ -52,18 +40,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="standard to check against (default iso15066, or the file's)",
     )
     parser.add_argument(
-        "--cases", type=_count, help="closed-loop cases per robot (default 100, --quick 6)"
+        "--cases", type=_args.count(0), help="closed-loop cases per robot (default 100, --quick 6)"
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the closed-loop sweep")
+    parser.add_argument(
+        "--seed", type=_args.seed, default=0, help="seed of the closed-loop sweep (>= 0)"
+    )
     parser.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_args.count(1),
         default=None,
         help="local worker processes (default: the CPU count)",
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=_args.output_folder,
         default=Path("verify-results"),
         help="output folder (default ./verify-results)",
     )
@@ -81,9 +71,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..verify import Progress, SweepSettings, load_targets, run_campaign
 
-    if args.config is not None and not args.config.is_file():
-        raise ConfigError(f"--config {args.config}: no such file")
     targets, iso = load_targets(args.config, args.robot, args.standard)
+    _args.make_folder(args.out, "--out")
     sweep = SweepSettings.quick() if args.quick else SweepSettings()
     if args.cases is not None:
         sweep = SweepSettings(**{**sweep.__dict__, "closed_loop": args.cases})
@@ -110,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     )
     summary = result.summary
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(summary, allow_nan=False))
     else:
         counts = summary["counts"]
         verdict = "PASS" if result.passed else "FAIL"
