@@ -82,5 +82,5 @@ def approach_log(stop_at: float = 9.0, person_x: float = 10.0, dt: float = 0.1) 
         x += v * dt
         t += dt
     log = RunLog(header(dt=dt), ticks)
-    log.end = {"type": "end", "reason": "until", "ticks": len(ticks)}
+    log.end = {"type": "end", "reason": "settled", "ticks": len(ticks)}
     return log

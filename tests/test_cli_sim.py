@@ -9,6 +9,7 @@ import pytest
 
 from safety_filter.cli import main
 from safety_filter.sim import Metrics
+from safety_filter.sim.metrics import json_key
 
 
 def run_cli(capsys, *argv):
@@ -23,7 +24,8 @@ def test_simulate_json_is_one_object_with_the_metric_keys(capsys, tmp_path):
     )
     assert code == 0
     data = json.loads(out)  # exactly one JSON document on stdout, nothing else
-    assert set(data) == {f.name for f in fields(Metrics)}
+    assert set(data) == {json_key(f.name) for f in fields(Metrics)}
+    assert data["min_separation_m"] > 0 and data["tick_time_p99_s"] > 0
     assert data["scenario"] == "crossing" and data["robot"] == "go1"
     assert data["ticks_inside_safety_moving_towards"] == 0
     assert "Traceback" not in err
@@ -109,7 +111,7 @@ def test_demo_writes_figure_and_animation(capsys, tmp_path):
     for name in (*names, "approach-walking.jsonl"):
         assert (out_dir / name).stat().st_size > 10_000
     assert "physical-interaction zone" in out
-    assert "minimum separation" in out and "filter tick" in out
+    assert "closest approach" in out and "filter tick" in out and "set-up" in out
     assert str(out_dir) in out
 
 
@@ -119,3 +121,30 @@ def test_plot_field(capsys, tmp_path):
         capsys, "plot-field", "--speed", "1.2", "--heading", "30", "--out", str(path)
     )
     assert code == 0 and path.stat().st_size > 20_000 and str(path) in out
+
+
+def test_summary_separates_people_walking_up_from_the_robot_approaching():
+    from dataclasses import replace
+
+    from safety_filter.commands.simulate import crowd_line, summary_lines
+    from safety_filter.sim.scenarios import BUNDLED_CROWD
+
+    base = Metrics(**{f.name: None for f in fields(Metrics)})
+    m = replace(
+        base,
+        scenario="crowd-replay",
+        robot="scout_mini",
+        simulated_time=25.0,
+        ticks=500,
+        end_reason="duration",
+        min_separation=0.44,
+        min_safety_margin=-1.10,
+        ticks_inside_safety=30,
+        ticks_inside_safety_moving_towards=0,
+    )
+    text = "\n".join(summary_lines(m))
+    assert "1.10 m inside their safety distance on 30 ticks" in text
+    assert "at rest or moving away" in text and "never inside" not in text
+    assert "UNSAFE" in "\n".join(summary_lines(replace(m, ticks_inside_safety_moving_towards=2)))
+    assert "bundled synthetic crowd" in crowd_line(f"/x/{BUNDLED_CROWD}")
+    assert "students003.txt" in crowd_line("/data/students003.txt")

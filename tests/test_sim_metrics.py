@@ -52,7 +52,8 @@ def test_time_to_goal_and_json():
     assert m.time_to_stop is None  # still moving at the end
     assert m.min_separation is None and m.min_time_to_collision is None
     data = json.loads(m.to_json())
-    assert data["time_to_goal"] == pytest.approx(2.7)
+    assert data["time_to_goal_s"] == pytest.approx(2.7)  # keys carry their units
+    assert data["max_deceleration_m_s2"] == m.max_deceleration and data["ticks"] == 40
     assert set(data) == set(m.to_dict())
 
 

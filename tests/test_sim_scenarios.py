@@ -58,7 +58,7 @@ def test_approach_stops_in_the_physical_interaction_zone(runs, name, robot):
     robot_size = {"go1": 0.15, "scout_mini": 0.20}[robot]
     d_safety = 0.45 + robot_size  # the person stands at the end: no human speed term
     assert d_safety < m.stop_distance <= d_safety * (1 + math.sqrt(5)) / 2
-    assert m.end_reason == "until"  # settled
+    assert m.end_reason == "settled"
     assert m.fallback_count == 0
 
 

@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     except OSError as err:
         raise ConfigError(f"--out {out}: cannot write: {err.strerror or err}") from None
     print("safety-filter demo: a robot and a person walk towards each other (paper scenario 2)")
-    for line in summary_lines(result.metrics):
+    for line in summary_lines(result.metrics, result.log):
         print("  " + line)
     print(f"wrote to {out}/:")
     for path in written:

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from ..exceptions import ConfigError
 from . import _args
@@ -72,11 +76,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def summary_lines(metrics) -> list[str]:
-    """A short human-readable account of a run's metrics."""
+#: Ticks of this first stretch of a run [s] include one-time set-up (imports, solver workspace).
+WARM_UP: float = 1.0
+
+
+def crowd_line(people_file: str) -> str:
+    """Which crowd a crowd-replay run replayed: a recorded file or the bundled synthetic one."""
+    from ..sim.scenarios import BUNDLED_CROWD, shared_pedestrian_dir
+
+    path = Path(people_file)
+    if path.name == BUNDLED_CROWD:
+        return (
+            f"replayed crowd: the bundled synthetic crowd ({BUNDLED_CROWD}), because the ETH/UCY "
+            f"files are not in {shared_pedestrian_dir()} (give one with --people-file)"
+        )
+    return f"replayed crowd: recorded pedestrians from {path.name} ({path})"
+
+
+def summary_lines(metrics, log=None) -> list[str]:
+    """A short human-readable account of a run's metrics (and its ``log``: the crowd replayed,
+    the control period and the set-up ticks, when given)."""
     m = metrics
+    header = {} if log is None else log.header
     robot = ROBOT_NAMES.get(m.robot, m.robot)
-    lines = [f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated, {m.ticks} ticks"]
+    ended = {"settled": "settled", "duration": "full duration"}.get(m.end_reason, m.end_reason)
+    lines = [
+        f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated ({ended}), "
+        f"{m.ticks} ticks"
+    ]
+    if header.get("people_file") and m.scenario == "crowd-replay":
+        lines.append(crowd_line(header["people_file"]))
     if m.stop_distance is not None:
         zone = (m.stop_zone or "?").replace("_", "-")
         lines.append(
@@ -88,22 +117,49 @@ def summary_lines(metrics) -> list[str]:
     if m.time_to_goal is not None:
         lines.append(f"goal reached after {m.time_to_goal:.1f} s")
     if m.min_separation is not None:
-        inside = m.ticks_inside_safety_moving_towards
-        verdict = (
-            "never inside a safety distance while approaching"
-            if inside == 0
-            else f"INSIDE a safety distance while approaching on {inside} ticks"
-        )
-        lines.append(
-            f"minimum separation {m.min_separation:.2f} m "
-            f"(margin to the safety distance {m.min_safety_margin:+.2f} m)"
-        )
-        lines.append(verdict)
+        lines += _separation_lines(m)
     if m.tick_time_p50 is not None:
-        ms = 1e3
+        lines += _tick_lines(m, log)
+    return lines
+
+
+def _separation_lines(m) -> list[str]:
+    closest = f"closest approach to a person {m.min_separation:.2f} m"
+    if m.ticks_inside_safety_moving_towards:
+        return [
+            f"{closest}; UNSAFE: inside a person's safety distance while moving towards them "
+            f"on {m.ticks_inside_safety_moving_towards} ticks (by up to "
+            f"{-m.min_safety_margin:.2f} m)"
+        ]
+    if m.ticks_inside_safety == 0:
+        return [f"{closest}, never inside a safety distance (margin {m.min_safety_margin:+.2f} m)"]
+    return [
+        f"{closest}; people came up to {-m.min_safety_margin:.2f} m inside their safety "
+        f"distance on {m.ticks_inside_safety} ticks, each time with the robot at rest or moving "
+        "away (the filter only stops the robot's own approach)",
+        "never moved towards a person while inside their safety distance",
+    ]
+
+
+def _tick_lines(m, log) -> list[str]:
+    ms = 1e3
+    period = "" if log is None else f"; control period {log.dt * ms:.0f} ms"
+    lines = [
+        f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
+        f" max {m.tick_time_max * ms:.2f} ms of wall time{period}; fallback stops "
+        f"{m.fallback_count}"
+    ]
+    if log is None:
+        return lines
+    times = log.tick_time
+    early = log.t < WARM_UP
+    load = f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs now"
+    if early.any() and (~early).any():
+        later = float(np.percentile(times[~early], 99))
         lines.append(
-            f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
-            f" max {m.tick_time_max * ms:.2f} ms; fallback stops {m.fallback_count}"
+            f"  the first {WARM_UP:g} s includes one-time set-up (up to "
+            f"{times[early].max() * ms:.1f} ms a tick), after it p99 {later * ms:.2f} ms; "
+            f"times grow with other work on the machine ({load})"
         )
     return lines
 
@@ -184,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(result.metrics.to_json())
         return 0
-    for line in summary_lines(result.metrics):
+    for line in summary_lines(result.metrics, result.log):
         print(line)
     if written:
         print(f"wrote {', '.join(written)} in {out}")

@@ -10,6 +10,8 @@ Definitions:
 - *moving towards* a person: the robot's velocity component towards them exceeds
   :data:`MOVING_TOWARDS` [m/s]; ``ticks_inside_safety_moving_towards`` counts ticks at which the
   robot is inside some person's safety distance while moving towards that person (must be 0);
+  ``ticks_inside_safety`` counts every tick inside some person's safety distance (also when a
+  person walked up to a robot that stood still or moved away: the filter cannot prevent that);
 - *at rest*: robot speed below :data:`STOP_SPEED` [m/s]; ``time_to_stop`` is the first tick from
   which the robot, having moved, stays at rest to the end of the run (None if it never settles);
   ``stop_distance`` and ``stop_zone`` are the distance to, and the zone of, the engaged person at
@@ -24,7 +26,12 @@ Definitions:
 - ``mean_correction``: mean |(vx, vy) - nominal (vx, vy)| [m/s]; ``mean_yaw_rate_correction``
   likewise for wz [rad/s];
 - ``fallback_count``: ticks with status "stop"; ``invalid_input_count``: status "invalid_input";
-- ``tick_time_*``: percentiles of the measured wall time of ``SafetyFilter.step`` [s].
+- ``tick_time_*``: percentiles of the measured wall time of ``SafetyFilter.step`` [s];
+- ``end_reason``: "settled" (the run's stop condition held, e.g. the robot at rest at the
+  person or the goal), "duration" (the full simulated time ran), "interrupted" or "error: ...".
+
+In JSON (:meth:`Metrics.to_dict`) each key with a unit carries it as a suffix (:data:`UNITS`):
+``min_separation_m``, ``time_to_stop_s``, ``max_deceleration_m_s2``, ``tick_time_p99_s``, ...
 """
 
 from __future__ import annotations
@@ -43,6 +50,29 @@ from .log import RunLog
 MOVING_TOWARDS: float = 1e-3
 #: Speed below which the robot counts as at rest [m/s].
 STOP_SPEED: float = 0.02
+#: Unit of each metric with one, as its JSON key's suffix ("m_s2" is m/s^2).
+UNITS: dict[str, str] = {
+    "simulated_time": "s",
+    "min_separation": "m",
+    "min_safety_margin": "m",
+    "stop_distance": "m",
+    "time_to_stop": "s",
+    "time_to_goal": "s",
+    "max_deceleration": "m_s2",
+    "rms_jerk": "m_s3",
+    "min_time_to_collision": "s",
+    "mean_correction": "m_s",
+    "mean_yaw_rate_correction": "rad_s",
+    "tick_time_p50": "s",
+    "tick_time_p90": "s",
+    "tick_time_p99": "s",
+    "tick_time_max": "s",
+}
+
+
+def json_key(name: str) -> str:
+    """The JSON key of the metric ``name``: with its unit suffix when it has one."""
+    return f"{name}_{UNITS[name]}" if name in UNITS else name
 
 
 @dataclass(frozen=True)
@@ -58,6 +88,7 @@ class Metrics:
     min_separation: float | None
     min_safety_margin: float | None
     ticks_inside_safety_moving_towards: int
+    ticks_inside_safety: int
     stop_distance: float | None
     stop_zone: str | None
     time_to_stop: float | None
@@ -77,8 +108,9 @@ class Metrics:
     tick_time_max: float | None
 
     def to_dict(self) -> dict:
-        """Plain JSON-ready dict (keys as the fields, SI units)."""
-        return asdict(self)
+        """Plain JSON-ready dict: the fields, SI units, unit suffixes on the keys
+        (:func:`json_key`)."""
+        return {json_key(name): value for name, value in asdict(self).items()}
 
     def to_json(self, **kwargs) -> str:
         """The metrics as one JSON object."""
@@ -137,6 +169,7 @@ def compute_metrics(log: RunLog) -> Metrics:
     min_sep = math.inf
     min_margin = math.inf
     inside_towards = 0
+    inside = 0
     min_ttc = math.inf
     innermost = np.full(n, len(ZONE_NAMES) - 1)
     engaged_distance = np.full(n, np.nan)
@@ -154,6 +187,7 @@ def compute_metrics(log: RunLog) -> Metrics:
         min_sep = min(min_sep, float(distance.min()))
         min_margin = min(min_margin, float(np.min(distance - d_safety)))
         inside_towards += int(np.any((distance <= d_safety) & (towards > MOVING_TOWARDS)))
+        inside += int(np.any(distance <= d_safety))
         zones = zone_index(distance, d_safety, phi=params.phi)
         innermost[k] = int(zones.min())
         r_min = np.fmax(arrays.r_bbox, params.r_p) + params.robot_size
@@ -209,6 +243,7 @@ def compute_metrics(log: RunLog) -> Metrics:
         min_separation=_optional(min_sep),
         min_safety_margin=_optional(min_margin),
         ticks_inside_safety_moving_towards=inside_towards,
+        ticks_inside_safety=inside,
         stop_distance=stop_distance,
         stop_zone=stop_zone,
         time_to_stop=time_to_stop,
@@ -229,4 +264,12 @@ def compute_metrics(log: RunLog) -> Metrics:
     )
 
 
-__all__ = ["MOVING_TOWARDS", "STOP_SPEED", "Metrics", "compute_metrics", "time_to_contact"]
+__all__ = [
+    "MOVING_TOWARDS",
+    "STOP_SPEED",
+    "UNITS",
+    "Metrics",
+    "compute_metrics",
+    "json_key",
+    "time_to_contact",
+]

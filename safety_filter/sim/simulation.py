@@ -94,7 +94,8 @@ class Simulation:
         duration: longest simulated time [s].
         perception: the robot's perception (default: latency t1 - dt, no noise; see
             :func:`~.perception.default_latency`).
-        until: optional early-stop test on the true state after each tick.
+        until: optional early-stop test on the true state after each tick (a run it ends
+            has ``end_reason`` "settled").
         log_path: JSON Lines file written tick by tick; None keeps the log in memory only.
         metadata: extra header fields (scenario name, robot, seed, goal, ...).
         goal: (x, y) [m] for the time-to-goal metric. goal_tolerance: [m].
@@ -219,7 +220,7 @@ class Simulation:
                         str(result.status),
                     )
                 ):
-                    end_reason = "until"
+                    end_reason = "settled"
                     break
         except KeyboardInterrupt:
             end_reason = "interrupted"
