@@ -462,17 +462,21 @@ def _speed_profile(ax, log: RunLog, ref: int | str, k_snapshot: int) -> None:
 
 
 def animate_run(
-    log: RunLog, path: str | Path, *, fps: int = 10, max_frames: int = 80, dpi: int = 80
+    log: RunLog, path: str | Path, *, speed: float = 1.0, max_frames: int = 80, dpi: int = 80
 ) -> Path:
     """Animate the top-down view of a run; ``.gif`` via pillow, ``.mp4`` via ffmpeg.
 
-    Frames are evenly spaced ticks, at most ``max_frames``, shown at ``fps`` frames per second.
-    The axes are rendered once and each frame draws only what moves (blitting), so a GIF of 80
-    frames takes a few seconds. Returns the path written.
+    Frames are every s-th tick, s chosen so there are at most ``max_frames``; each frame shows
+    for s control periods divided by ``speed`` (1.0: the animation plays in real time; the
+    title says the playback speed). Each frame reads out the time, the robot's speed, the
+    distance to the nearest person and their safety distance, and the filter's status; the
+    legend names the zones and marks. The axes are rendered once and each frame draws only what
+    moves (blitting), so a GIF of 80 frames takes a few seconds. Returns the path written.
 
     Raises:
         MissingDependencyError: matplotlib (or pillow for GIF) missing.
-        InvalidInputError: unknown suffix, ``.mp4`` without ffmpeg on the PATH, or an empty log.
+        InvalidInputError: unknown suffix, ``.mp4`` without ffmpeg on the PATH, an empty log,
+            or a ``speed`` that is not > 0.
     """
     _matplotlib()
     path = Path(path)
@@ -481,22 +485,35 @@ def animate_run(
         raise InvalidInputError("path", f"expected a .gif or .mp4 file, got {path.name!r}")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise InvalidInputError("path", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+    if not (math.isfinite(speed) and speed > 0):
+        raise InvalidInputError("speed", f"must be > 0, got {speed}")
     try:
         from PIL import Image
     except ImportError as err:
         raise MissingDependencyError("pillow", "plot", "animations") from err
     if not log.ticks:
         raise InvalidInputError("log", "the run log has no ticks")
-    frames = np.unique(
-        np.linspace(0, len(log.ticks) - 1, min(max_frames, len(log.ticks))).astype(int)
-    )
+    step = max(1, math.ceil(len(log.ticks) / max_frames))
+    frames = np.arange(0, len(log.ticks), step)
+    # GIF frame times are whole hundredths of a second: say the speed that results.
+    frame_ms = max(10, 10 * round(step * log.dt * 100 / speed))
+    played = step * log.dt * 1000 / frame_ms
     view = _view(log)
     tracks = log.people_tracks()
-    fig, (ax,) = _new_figure((7.0, 5.0), layout=None)
+    fig, (ax,) = _new_figure((9.0, 5.0), layout=None)
     fig.set_dpi(dpi)
-    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.1, top=0.92)
+    fig.subplots_adjust(left=0.07, right=0.76, bottom=0.1, top=0.9)
     _top_down_static(ax, log, view)
-    ax.set_title(_title(log))
+    pace = "in real time" if abs(played - 1.0) < 0.05 else f"at {played:.2g}x real time"
+    end = log.t[-1]
+    ax.set_title(f"{_title(log)}: {end:.1f} s run, playing {pace}", fontsize=10)
+    fig.legend(
+        handles=_animation_legend(ax),
+        loc="center right",
+        fontsize=8,
+        frameon=False,
+        bbox_to_anchor=(1.0, 0.5),
+    )
     kinds = ("lines", "patches", "collections", "texts")
     static = {kind: len(getattr(ax, kind)) for kind in kinds}
     canvas = fig.canvas
@@ -509,16 +526,15 @@ def animate_run(
             for artist in list(getattr(ax, kind))[keep:]:
                 artist.remove()
         _top_down_moment(ax, log, int(k), last=int(k), view=view, tracks=tracks)
-        tick = log.ticks[int(k)]
-        speed = math.hypot(tick["robot"]["vx"], tick["robot"]["vy"])
         ax.text(
             0.01,
             0.99,
-            f"t = {tick['t']:5.1f} s   speed {speed:4.2f} m/s   {tick['status']}",
+            _readout(log, int(k)),
             transform=ax.transAxes,
             va="top",
-            fontsize=9,
-            bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+            fontsize=8,
+            family="monospace",
+            bbox={"facecolor": "white", "alpha": 0.85, "lw": 0},
             zorder=10,
         )
         canvas.restore_region(background)
@@ -531,22 +547,60 @@ def animate_run(
         )
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":
-        images[0].save(
-            path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
-        )
+        images[0].save(path, save_all=True, append_images=images[1:], duration=frame_ms, loop=0)
     else:
-        _write_mp4(path, images, fps)
+        _write_mp4(path, images, 1000 / frame_ms)
     return path
 
 
-def _write_mp4(path: Path, images: list, fps: int) -> None:
+def _readout(log: RunLog, k: int) -> str:
+    """The numbers of tick ``k``: time, robot speed, nearest person and their safety distance."""
+    tick = log.ticks[k]
+    speed = math.hypot(tick["robot"]["vx"], tick["robot"]["vy"])
+    lines = [f"t = {tick['t']:4.1f} s   robot {speed:4.2f} m/s   filter: {tick['status']}"]
+    people = _people_at(log, k)
+    if people:
+        position = log.robot_position[k]
+        _, _, d_safety = person_fields(position, people, log.params)
+        xy = np.array([p.position for p in people])
+        distance = np.hypot(xy[:, 0] - position[0], xy[:, 1] - position[1])
+        i = int(np.argmin(distance))
+        lines.append(
+            f"nearest person {distance[i]:4.2f} m   safety distance {float(d_safety[i]):4.2f} m"
+        )
+    return "\n".join(lines)
+
+
+def _animation_legend(ax) -> list:
+    """Legend entries of the animation: the marks of the top-down view, then the zones."""
+    from matplotlib.lines import Line2D
+
+    marks = ax.get_legend_handles_labels()[0]
+    marks += [
+        Line2D([], [], color="black", lw=1.5, label="robot path"),
+        Line2D([], [], marker=">", ls="", color="black", ms=8, label="robot (heading)"),
+        Line2D([], [], marker="o", ls="", color=PERSON_PATH_COLOUR, ms=5, label="person"),
+        Line2D(
+            [],
+            [],
+            marker=r"$\rightarrow$",
+            ls="",
+            color="black",
+            ms=10,
+            label="person velocity (0.6 s)",
+        ),
+    ]
+    return marks + _zone_legend(ax)
+
+
+def _write_mp4(path: Path, images: list, fps: float) -> None:
     """Encode RGB frames with ffmpeg (H.264, yuv420p)."""
     import subprocess
 
     width, height = images[0].size
     command = [
         "ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-        "-s", f"{width}x{height}", "-r", str(fps), "-i", "-",
+        "-s", f"{width}x{height}", "-r", f"{fps:g}", "-i", "-",
         "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(path),
     ]  # fmt: skip
     data = b"".join(image.tobytes() for image in images)

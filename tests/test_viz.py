@@ -57,8 +57,15 @@ def test_progression_png(tmp_path):
 
 
 def test_animation_gif(tmp_path):
-    path = viz.animate_run(crossing_log(), tmp_path / "run.gif", max_frames=6)
+    from PIL import Image
+
+    log = crossing_log()
+    path = viz.animate_run(log, tmp_path / "run.gif", max_frames=6)
     assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    with Image.open(path) as gif:
+        # real time: the frames together last as long as the run
+        played = gif.n_frames * gif.info["duration"] / 1000
+        assert played == pytest.approx(len(log.ticks) * log.dt, rel=0.2)
 
 
 def test_animation_rejects_unknown_suffix(tmp_path):
