@@ -417,8 +417,8 @@ def plot_run(log: RunLog, path: str | Path | None = None, *, title: str | None =
 
 
 def _title(log: RunLog) -> str:
-    parts = [log.header.get("scenario") or "run", log.header.get("robot") or ""]
-    return "  ".join(p for p in parts if p)
+    scenario, robot = log.header.get("scenario") or "run", log.header.get("robot")
+    return f"{scenario} ({robot})" if robot else scenario
 
 
 def _speed_profile(ax, log: RunLog, ref: int | str, k_snapshot: int) -> None:

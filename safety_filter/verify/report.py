@@ -242,41 +242,66 @@ def _edges(values: Sequence[float], low: float, high: float, count: int, grid: b
 
 
 def _plot_heatmap(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """Worst margin per (approach angle, human speed) cell, one panel per robot and kind. Grid
+    (analytic) panels label the sampled values; closed-loop panels (random cases) the bin edges.
+    A cell with only not-applicable cases reads "n/a"; a white cell has no case."""
     plt = _pyplot()
     panels = []
     for robot in sorted({r["robot"] for r in rows}):
         for kind in ("analytic", "closed_loop"):
-            mine = [
-                r
-                for r in rows
-                if r["robot"] == robot
-                and r["kind"] == kind
-                and r.get("applicable")
-                and r.get("margin") is not None
-            ]
+            everything = [r for r in rows if r["robot"] == robot and r["kind"] == kind]
+            mine = [r for r in everything if r.get("applicable") and r.get("margin") is not None]
             if mine:
-                panels.append((robot, kind, mine))
+                left_out = [r for r in everything if not r.get("applicable")]
+                panels.append((robot, kind, mine, left_out))
     if not panels:
         return
     columns = min(len(panels), 2)
     lines = math.ceil(len(panels) / columns)
-    fig, axes = plt.subplots(lines, columns, figsize=(5.2 * columns, 4 * lines), squeeze=False)
+    fig, axes = plt.subplots(
+        lines, columns, figsize=(5.2 * columns, 4 * lines + 0.4), squeeze=False
+    )
     for ax in axes.flat[len(panels) :]:
         ax.set_visible(False)
-    for ax, (robot, kind, mine) in zip(axes.flat, panels, strict=False):
+    for ax, (robot, kind, mine, left_out) in zip(axes.flat, panels, strict=False):
         on_grid = kind == "analytic"
-        bins_a = _edges([r["approach_angle_deg"] for r in mine], 0, 180, 6, on_grid)
-        top = max(max(r["human_speed"] for r in mine), 1e-3)
-        bins_v = _edges([r["human_speed"] for r in mine], 0, top, 4, on_grid)
+        cases = mine + left_out
+        angles = [r["approach_angle_deg"] for r in cases]
+        speeds = [r["human_speed"] for r in cases]
+        bins_a = _edges(angles, 0, 180, 6, on_grid)
+        top = max(max(speeds), 1e-3)
+        bins_v = _edges(speeds, 0, top, 4, on_grid)
         cells = _heat(mine, bins_a, bins_v)
         mesh = ax.pcolormesh(
             bins_a, bins_v, cells, cmap="RdYlGn", vmin=-HEAT_LIMIT, vmax=HEAT_LIMIT
         )
+        if left_out:
+            scope = _heat([{**r, "margin": 0.0} for r in left_out], bins_a, bins_v)
+            for i, j in zip(*np.nonzero(np.isnan(cells) & ~np.isnan(scope)), strict=True):
+                centre = ((bins_a[j] + bins_a[j + 1]) / 2, (bins_v[i] + bins_v[i + 1]) / 2)
+                ax.text(*centre, "n/a", ha="center", va="center", fontsize=8, color="dimgrey")
+        if on_grid:  # ticks at the sampled values
+            ax.set_xticks(np.unique(np.round(angles, 6)))
+            ax.set_yticks(np.unique(np.round(speeds, 6)))
+            ax.set_ylabel("human speed [m/s] (the sampled values)")
+        else:  # random cases: ticks at the bin edges
+            ax.set_xticks(bins_a)
+            ax.set_yticks(bins_v)
+            ax.set_yticklabels([f"{v:.2f}" for v in bins_v])
+            ax.set_ylabel("human speed [m/s] (bins of random cases)")
         ax.set_xlabel("approach angle [deg] (0 head-on, 180 same way)")
-        ax.set_ylabel("human speed [m/s]")
         ax.set_title(f"{robot}, {kind.replace('_', ' ')}: worst margin [m]", fontsize=9)
         fig.colorbar(mesh, ax=ax, extend="both")
-    fig.tight_layout()
+    fig.text(
+        0.5,
+        0.005,
+        "White: no case in the cell. n/a: its cases are outside the standard's scope "
+        "(not applicable). Red: a margin below 0 (a violation).",
+        ha="center",
+        va="bottom",
+        fontsize=8,
+    )
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
