@@ -657,9 +657,15 @@ def plot_speed_field(
     ax.set_ylim(ys[0], ys[-1])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    heading = (
+        f", walking {math.degrees(math.atan2(person.velocity[1], person.velocity[0])):.0f} deg"
+    )
     ax.set_title(
-        f"speed-limit field, person at {person.speed:.2f} m/s "
-        f"(sigma_0 {params.sigma_0} m, A {params.amplitude} m/s)"
+        f"speed-limit field, person at {person.speed:.2f} m/s"
+        f"{heading if person.speed > 0 else ''} (arrow: 1 m along it)\n"
+        f"sigma_0 {params.sigma_0} m, A {params.amplitude} m/s, robot_size "
+        f"{params.robot_size} m; lines: zone boundaries towards a robot there",
+        fontsize=9,
     )
     ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
     if path is not None:
