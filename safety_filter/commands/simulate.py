@@ -98,7 +98,7 @@ def summary_lines(metrics, log=None) -> list[str]:
     the control period and the set-up ticks, when given)."""
     m = metrics
     header = {} if log is None else log.header
-    robot = ROBOT_NAMES.get(m.robot, m.robot)
+    robot = ROBOT_NAMES.get(m.robot, f"robot {m.robot}")
     ended = {"settled": "settled", "duration": "full duration"}.get(m.end_reason, m.end_reason)
     lines = [
         f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated ({ended}), "
