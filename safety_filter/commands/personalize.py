@@ -162,11 +162,13 @@ def run_fit(args: argparse.Namespace) -> int:
         except OSError as err:
             raise ConfigError(f"--out {args.out}: cannot write: {err.strerror or err}") from None
     if args.json:
-        print(
-            json.dumps(
-                {"row": sheet.to_mapping(), "terms": sheet.term_names, "report": vars(report)}
-            )
-        )
+        # An R^2 is undefined (NaN) for constant distances: null in JSON.
+        metrics = {
+            k: None if isinstance(v, float) and math.isnan(v) else v
+            for k, v in vars(report).items()
+        }
+        body = {"row": sheet.to_mapping(), "terms": sheet.term_names, "report": metrics}
+        print(json.dumps(body, allow_nan=False))
         return 0
     print("\n".join(_row_text(sheet)))
     print(
