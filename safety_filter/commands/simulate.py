@@ -157,8 +157,8 @@ def _tick_lines(m, log) -> list[str]:
     if early.any() and (~early).any():
         later = float(np.percentile(times[~early], 99))
         lines.append(
-            f"  the first {WARM_UP:g} s includes one-time set-up (up to "
-            f"{times[early].max() * ms:.1f} ms a tick), after it p99 {later * ms:.2f} ms; "
+            f"  first {WARM_UP:g} s (includes one-time set-up): up to "
+            f"{times[early].max() * ms:.1f} ms a tick; after it p99 {later * ms:.2f} ms; "
             f"times grow with other work on the machine ({load})"
         )
     return lines
