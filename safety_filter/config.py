@@ -2,6 +2,12 @@
 
 Every field has SI units. Unknown keys are rejected with :class:`ConfigError`. The preset values
 and where they come from are documented on :data:`PROFILES`.
+
+TOML: :meth:`FilterConfig.from_toml` / :meth:`FilterConfig.to_toml` (``examples/config.toml``
+lists every key with its unit and default) and :meth:`RobotProfile.from_toml` (top-level keys or
+a ``[robot]`` table; ``base = "go1"`` starts from a preset and the other keys replace its
+values). A robot profile file (``*.toml``) is accepted wherever a robot is, e.g.
+``FilterConfig(robot="robot.toml")``.
 """
 
 from __future__ import annotations
