@@ -259,6 +259,11 @@ def run(args: argparse.Namespace) -> int:
             f"safety-filter run: {base.late_ticks} ticks ran late (missed the control period)",
             file=sys.stderr,
         )
+    if fallbacks:
+        print(
+            f"safety-filter run: the filter fell back to a stop on {fallbacks} ticks",
+            file=sys.stderr,
+        )
     if args.json:
         body = {"platform": args.platform, "platform_faults": faults, "late_ticks": base.late_ticks}
         print(json.dumps({**body, "metrics": result.metrics.to_dict()}, allow_nan=False))
