@@ -189,9 +189,8 @@ def test_cli_exit_codes_json_and_report(tmp_path, capsys):
     ],
 )
 def test_cli_usage_errors_exit_2(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
+    assert main(argv) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
 def test_cli_input_errors_exit_2(tmp_path, capsys):
