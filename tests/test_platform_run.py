@@ -107,3 +107,30 @@ def test_real_platforms_without_a_robot_fail_cleanly(capsys):
     finally:
         mute.close()
     assert "no HighState" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("faults", "late", "fallbacks", "code"),
+    [({}, 0, 0, 0), ({"E_MOTOR": 3}, 0, 0, 1), ({}, 2, 0, 1), ({}, 0, 1, 1)],
+)
+def test_run_exit_code_reports_faults_late_ticks_and_stops(
+    monkeypatch, capsys, faults, late, fallbacks, code
+):
+    from collections import Counter
+    from dataclasses import fields, replace
+    from types import SimpleNamespace
+
+    from safety_filter.commands import run as run_command
+    from safety_filter.sim import Metrics
+
+    metrics = replace(Metrics(**{f.name: None for f in fields(Metrics)}), fallback_count=fallbacks)
+    outcome = (
+        SimpleNamespace(metrics=metrics),
+        SimpleNamespace(faults=Counter(faults), late_ticks=late),
+    )
+    monkeypatch.setattr(run_command, "run_on_platform", lambda *a, **k: outcome)
+    assert main(["run", "--platform", "go1-sim", "--scenario", "crossing", "--json"]) == code
+    out, err = capsys.readouterr()
+    body = json.loads(out)
+    assert body["platform_faults"] == faults and body["late_ticks"] == late
+    assert bool(err) == bool(code)  # each reason for exit 1 is said on stderr
