@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import json
+import os
+import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ..exceptions import ConfigError
+from . import _args
 
 #: Display names of the robot profiles.
 ROBOT_NAMES: dict[str, str] = {"scout_mini": "Scout Mini", "go1": "Go1"}
@@ -23,30 +27,47 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run a scenario in closed loop and report its metrics",
         description="Scenarios: " + ", ".join(SCENARIOS) + ". Units: SI.",
     )
-    parser.add_argument("--scenario", required=True, help="scenario name (see above)")
+    parser.add_argument("--scenario", required=True, choices=SCENARIOS, help="scenario name")
     parser.add_argument(
-        "--robot", default="scout_mini", help=f"{' or '.join(ROBOTS)} (default scout_mini)"
+        "--robot",
+        type=_args.robot,
+        help=f"{' or '.join(ROBOTS)} (default scout_mini), or a robot profile file *.toml",
     )
     parser.add_argument(
-        "--people-file", type=Path, help="trajectory file (ETH/UCY .txt or CSV) for crowd-replay"
+        "--config",
+        type=_args.input_file,
+        help="filter settings TOML (see examples/config.toml); its robot unless --robot",
     )
     parser.add_argument(
-        "--seed", type=int, default=0, help="seed of perception noise/dropout (default 0)"
+        "--people-file",
+        type=_args.input_file,
+        help="trajectory file (ETH/UCY .txt or CSV) for crowd-replay",
     )
     parser.add_argument(
-        "--duration", type=float, help="simulated time [s] (default: the scenario's)"
-    )
-    parser.add_argument("--noise", type=float, default=0.0, help="position noise std per axis [m]")
-    parser.add_argument(
-        "--velocity-noise", type=float, default=0.0, help="velocity noise std [m/s]"
+        "--seed", type=_args.seed, default=0, help="seed of perception noise/dropout (default 0)"
     )
     parser.add_argument(
-        "--dropout", type=float, default=0.0, help="per-tick detection dropout [0, 1)"
+        "--duration", type=_args.positive, help="simulated time [s] (default: the scenario's)"
     )
     parser.add_argument(
-        "--latency", type=float, help="perception latency [s] (default: profile t1 - dt)"
+        "--noise", type=_args.non_negative, default=0.0, help="position noise std per axis [m]"
     )
-    parser.add_argument("--out", type=Path, help="folder for the log (.jsonl), metrics and figure")
+    parser.add_argument(
+        "--velocity-noise", type=_args.non_negative, default=0.0, help="velocity noise std [m/s]"
+    )
+    parser.add_argument(
+        "--dropout", type=_args.in_range(0.0, 0.99), default=0.0, help="per-tick dropout [0, 1)"
+    )
+    parser.add_argument(
+        "--latency",
+        type=_args.non_negative,
+        help="perception latency [s] (default: profile t1 - dt)",
+    )
+    parser.add_argument(
+        "--out",
+        type=_args.output_folder,
+        help="folder for the log (.jsonl), metrics and figure (created)",
+    )
     parser.add_argument(
         "--animate", action="store_true", help="also write a GIF animation to --out"
     )
@@ -55,11 +76,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def summary_lines(metrics) -> list[str]:
-    """A short human-readable account of a run's metrics."""
+#: Ticks of this first stretch of a run [s] include one-time set-up (imports, solver workspace).
+WARM_UP: float = 1.0
+
+
+def crowd_line(people_file: str) -> str:
+    """Which crowd a crowd-replay run replayed: a recorded file or the bundled synthetic one."""
+    from ..sim.scenarios import BUNDLED_CROWD, shared_pedestrian_dir
+
+    path = Path(people_file)
+    if path.name == BUNDLED_CROWD:
+        return (
+            f"replayed crowd: the bundled synthetic crowd ({BUNDLED_CROWD}), because the ETH/UCY "
+            f"files are not in {shared_pedestrian_dir()} (give one with --people-file)"
+        )
+    return f"replayed crowd: recorded pedestrians from {path.name} ({path})"
+
+
+def summary_lines(metrics, log=None) -> list[str]:
+    """A short human-readable account of a run's metrics (and its ``log``: the crowd replayed,
+    the control period and the set-up ticks, when given)."""
     m = metrics
-    robot = ROBOT_NAMES.get(m.robot, m.robot)
-    lines = [f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated, {m.ticks} ticks"]
+    header = {} if log is None else log.header
+    robot = ROBOT_NAMES.get(m.robot, f"robot {m.robot}")
+    ended = {"settled": "settled", "duration": "full duration"}.get(m.end_reason, m.end_reason)
+    lines = [
+        f"{m.scenario} with the {robot}: {m.simulated_time:.1f} s simulated ({ended}), "
+        f"{m.ticks} ticks"
+    ]
+    if header.get("people_file") and m.scenario == "crowd-replay":
+        lines.append(crowd_line(header["people_file"]))
     if m.stop_distance is not None:
         zone = (m.stop_zone or "?").replace("_", "-")
         lines.append(
@@ -71,22 +117,49 @@ def summary_lines(metrics) -> list[str]:
     if m.time_to_goal is not None:
         lines.append(f"goal reached after {m.time_to_goal:.1f} s")
     if m.min_separation is not None:
-        inside = m.ticks_inside_safety_moving_towards
-        verdict = (
-            "never inside a safety distance while approaching"
-            if inside == 0
-            else f"INSIDE a safety distance while approaching on {inside} ticks"
-        )
-        lines.append(
-            f"minimum separation {m.min_separation:.2f} m "
-            f"(margin to the safety distance {m.min_safety_margin:+.2f} m)"
-        )
-        lines.append(verdict)
+        lines += _separation_lines(m)
     if m.tick_time_p50 is not None:
-        ms = 1e3
+        lines += _tick_lines(m, log)
+    return lines
+
+
+def _separation_lines(m) -> list[str]:
+    closest = f"closest approach to a person {m.min_separation:.2f} m"
+    if m.ticks_inside_safety_moving_towards:
+        return [
+            f"{closest}; UNSAFE: inside a person's safety distance while moving towards them "
+            f"on {m.ticks_inside_safety_moving_towards} ticks (by up to "
+            f"{-m.min_safety_margin:.2f} m)"
+        ]
+    if m.ticks_inside_safety == 0:
+        return [f"{closest}, never inside a safety distance (margin {m.min_safety_margin:+.2f} m)"]
+    return [
+        f"{closest}; people came up to {-m.min_safety_margin:.2f} m inside their safety "
+        f"distance on {m.ticks_inside_safety} ticks, each time with the robot at rest or moving "
+        "away (the filter only stops the robot's own approach)",
+        "never moved towards a person while inside their safety distance",
+    ]
+
+
+def _tick_lines(m, log) -> list[str]:
+    ms = 1e3
+    period = "" if log is None else f"; control period {log.dt * ms:.0f} ms"
+    lines = [
+        f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
+        f" max {m.tick_time_max * ms:.2f} ms of wall time{period}; fallback stops "
+        f"{m.fallback_count}"
+    ]
+    if log is None:
+        return lines
+    times = log.tick_time
+    early = log.t < WARM_UP
+    load = f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs now"
+    if early.any() and (~early).any():
+        later = float(np.percentile(times[~early], 99))
         lines.append(
-            f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
-            f" max {m.tick_time_max * ms:.2f} ms; fallback stops {m.fallback_count}"
+            f"  first {WARM_UP:g} s (includes one-time set-up): up to "
+            f"{times[early].max() * ms:.1f} ms a tick; after it p99 {later * ms:.2f} ms; "
+            f"times grow with other work on the machine ({load})"
         )
     return lines
 
@@ -102,22 +175,33 @@ def _progress(prefix: str):
     return report
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..sim import PerceptionSettings, run_scenario
-    from ..sim.scenarios import SCENARIOS
+def filter_config(args: argparse.Namespace):
+    """The FilterConfig of ``--config`` and ``--robot`` (default: the Scout Mini preset)."""
+    from ..config import FilterConfig
 
-    if args.scenario not in SCENARIOS:
-        raise ConfigError(
-            f"unknown scenario {args.scenario!r}; expected one of {', '.join(SCENARIOS)}"
-        )
+    if args.config is None:
+        return FilterConfig(robot=args.robot or "scout_mini")
+    if args.robot is not None:
+        raise ConfigError("give the robot either with --robot or in --config's robot key")
+    return FilterConfig.from_toml(args.config)
+
+
+def file_stem(*parts: str) -> str:
+    """A file-name stem from ``parts`` (robot names from a TOML file may hold any character)."""
+    return re.sub(r"[^\w.-]+", "_", "-".join(parts))
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import SafetyFilter
+    from ..sim import PerceptionSettings, run_scenario
+    from ..sim.perception import default_latency
+
     if args.people_file is not None and args.scenario != "crowd-replay":
         raise ConfigError("--people-file applies to the crowd-replay scenario only")
+    config = filter_config(args)
+    robot = config.profile.name
     perception = None
     if args.latency is not None or args.noise or args.velocity_noise or args.dropout:
-        from ..config import FilterConfig
-        from ..sim.perception import default_latency
-
-        config = FilterConfig(robot=args.robot)
         latency = (
             args.latency
             if args.latency is not None
@@ -125,13 +209,13 @@ def run(args: argparse.Namespace) -> int:
         )
         perception = PerceptionSettings(latency, args.noise, args.velocity_noise, args.dropout)
     out = args.out
+    stem = file_stem(args.scenario, robot)
     try:
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
-        stem = f"{args.scenario}-{args.robot}"
         result = run_scenario(
             args.scenario,
-            robot=args.robot,
+            robot=robot,
             seed=args.seed,
             duration=args.duration,
             people_file=args.people_file,
@@ -139,6 +223,7 @@ def run(args: argparse.Namespace) -> int:
             log_path=None if out is None else out / f"{stem}.jsonl",
             settle=not args.no_settle,
             progress=_progress("safety-filter simulate"),
+            safety_filter=SafetyFilter(config),
         )
         written = []
         if out is not None:
@@ -151,12 +236,11 @@ def run(args: argparse.Namespace) -> int:
                 viz.animate_run(result.log, out / f"{stem}.gif")
                 written.append(f"{stem}.gif")
     except OSError as err:
-        print(f"safety-filter simulate: error: {err}", file=sys.stderr)
-        return 2
+        raise ConfigError(f"--out {out}: cannot write: {err.strerror or err}") from None
     if args.json:
-        print(json.dumps(result.metrics.to_dict(), allow_nan=False))
+        print(result.metrics.to_json())
         return 0
-    for line in summary_lines(result.metrics):
+    for line in summary_lines(result.metrics, result.log):
         print(line)
     if written:
         print(f"wrote {', '.join(written)} in {out}")
