@@ -238,7 +238,10 @@ def test_person_inside_only_non_approaching_commands_are_feasible(name):
                 heading = math.pi
             for delta in np.linspace(-data_rotation, data_rotation, 9):
                 assert speed * math.cos(heading + delta - bearing) <= 1e-9
-    assert result.command.vx <= 1e-9 or result.status in ("stop", "constrained")
+    # the command sent does not move towards the person either (the robot started at rest)
+    approach = result.command.vx * math.cos(bearing) + result.command.vy * math.sin(bearing)
+    assert approach <= 1e-9
+    assert result.status == "constrained" and result.reason == ""
 
 
 @pytest.mark.parametrize("name", ["scout_mini", "go1"])

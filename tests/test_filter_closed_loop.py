@@ -1,6 +1,9 @@
 """Closed loop with a tiny kinematic robot: it stops outside the safety distance of a standing
 person it is driven at, within the physical-interaction zone when the person is engaged, and is
-never trapped by someone who walked up to it (it may leave, never approach)."""
+never trapped by someone who walked up to it (it may leave, never approach).
+
+Distances are judged against the model (paper Eq. 1 and the robot's footprint, recomputed in
+tests/model_oracle.py from the true poses), not against the filter's own diagnostics."""
 
 from __future__ import annotations
 
@@ -8,10 +11,20 @@ import math
 
 import numpy as np
 import pytest
+from model_oracle import eq1_safety_distance, footprint_reach
 
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 
 DT = 0.05
+
+
+def requirement(filt, pose, person_xy, closing=0.0):
+    """Eq. 1 for a person closing in at ``closing`` plus the footprint beyond robot_size
+    towards them, from the robot's true ``pose`` [m]."""
+    profile = filt.profile
+    bearing = math.atan2(person_xy[1] - pose[1], person_xy[0] - pose[0]) - pose[2]
+    beyond = max(footprint_reach(profile, bearing) - profile.robot_size, 0.0)
+    return eq1_safety_distance(closing, filt.params, profile.robot_size) + beyond
 
 
 def run(robot, people, nominal, ticks=300, start=(0.0, 0.0, 0.0)):
@@ -36,6 +49,7 @@ def run(robot, people, nominal, ticks=300, start=(0.0, 0.0, 0.0)):
         )
         poses.append(pose.copy())
         results.append(result)
+    run.filter = filt
     return np.array(poses), results
 
 
@@ -45,12 +59,12 @@ def test_driven_at_a_standing_person_it_stops_outside_the_safety_distance(robot,
     person = Person(1, (6.0, offset))
     poses, results = run(robot, [person], Command(1.2))
     distance = np.hypot(poses[:, 0] - 6.0, poses[:, 1] - offset)
-    d_safety = results[-1].diagnostics["people"][0]["d_safety"]
-    required = min(
-        r.diagnostics["people"][0]["required"] for r in results if r.diagnostics["people"]
-    )
+    filt = run.filter
+    d_safety = eq1_safety_distance(0.0, filt.params, filt.profile.robot_size)
+    assert d_safety == pytest.approx(0.45 + {"go1": 0.15, "scout_mini": 0.20}[robot])
+    required = np.array([requirement(filt, pose, (6.0, offset)) for pose in poses])
     assert distance.min() >= d_safety
-    assert distance.min() >= required - 1e-6
+    assert np.min(distance - required) >= -1e-6
     if offset == 0.0:
         assert abs(results[-1].command.vx) < 1e-3  # it has come to rest
     assert all(r.status != "invalid_input" for r in results)
@@ -61,10 +75,10 @@ def test_engaged_person_robot_stops_in_the_physical_interaction_zone(robot):
     person = Person(1, (6.0, 0.0), engaged=True)
     poses, results = run(robot, [person], Command(1.2))
     final = math.hypot(poses[-1, 0] - 6.0, poses[-1, 1])
-    diag = results[-1].diagnostics["people"][0]
+    d_safety = eq1_safety_distance(0.0, run.filter.params, run.filter.profile.robot_size)
     phi = (1 + math.sqrt(5)) / 2
-    assert diag["d_safety"] < final <= diag["d_safety"] * phi
-    assert diag["zone"] == "physical_interaction"
+    assert d_safety < final <= d_safety * phi  # the physical-interaction zone (Eq. 2)
+    assert results[-1].diagnostics["people"][0]["zone"] == "physical_interaction"
     assert abs(results[-1].command.vx) < 1e-3
 
 
@@ -85,11 +99,11 @@ def test_noisy_positions_at_the_stop_target_never_trip_an_emergency_stop(robot):
         pose += DT * np.array([result.command.vx, result.command.vy, 0.0])
         statuses.append(str(result.status))
         distances.append(math.hypot(pose[0] - 6.0, pose[1]))
-    diag = result.diagnostics["people"][0]
+    d_safety = eq1_safety_distance(0.0, filt.params, filt.profile.robot_size)
     phi = (1 + math.sqrt(5)) / 2
     assert "stop" not in statuses
-    assert min(distances) > diag["d_safety"]
-    assert diag["d_safety"] < distances[-1] <= diag["d_safety"] * phi
+    assert min(distances) > d_safety + 0.05  # the 2 cm noise never pushed it near the edge
+    assert d_safety < distances[-1] <= d_safety * phi
 
 
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
@@ -119,9 +133,7 @@ def test_person_crossing_in_front_of_the_go1_is_never_reached():
         result = filt.step(Command(1.0), state, [Person(1, tuple(q), tuple(velocity))], t=k * DT)
         cmd = result.command
         pose = pose + DT * np.array([cmd.vx, cmd.vy, cmd.wz])  # yaw stays ~0: world = body
-        diag = result.diagnostics["people"]
-        if diag:
-            min_gap = min(min_gap, math.hypot(*(q - pose[:2])) - diag[0]["d_safety"] + 0.45 + 0.15)
+        min_gap = min(min_gap, math.hypot(*(q - pose[:2])))
     # never inside the body radius plus the robot's front (the moving person's zone may be
     # entered by the person walking into it; the robot then brakes)
     assert min_gap >= 0.45 + 0.15 - 1e-6
@@ -167,8 +179,8 @@ def test_person_overtaking_close_beside_is_never_approached_once_ahead(robot):
         state = RobotState(tuple(pose[:2]), pose[2], tuple(world), w)
         offset = q - pose[:2]
         result = filt.step(Command(0.8), state, [Person(1, tuple(q), tuple(velocity))], t=k * DT)
-        inside = [p for p in result.diagnostics["people"] if p["margin"] <= 0.0]
-        if inside:
+        closing = max(-float(velocity @ offset) / float(np.linalg.norm(offset)), 0.0)
+        if np.linalg.norm(offset) <= requirement(filt, pose, q, closing):
             worst = max(worst, float(world @ offset) / float(np.linalg.norm(offset)))
         cmd = result.command
         mid = pose[2] + cmd.wz * DT / 2
@@ -179,4 +191,5 @@ def test_person_overtaking_close_beside_is_never_approached_once_ahead(robot):
                 cmd.wz,
             ]
         )
+    assert worst > -math.inf  # they were inside the requirement on some ticks
     assert worst <= 0.02  # m/s towards the person while they are inside

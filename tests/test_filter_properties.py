@@ -2,8 +2,10 @@
 
 Every output is finite and within the velocity limits; it changes no faster than the emergency
 deceleration allows; unless it is the emergency stop, it is never faster towards a person than
-the braking bound allows (checked here independently from the per-person margins the filter
-reports); with nobody near it equals the nominal command once shaped.
+the braking requirement allows, judged by the tests' own oracle (tests/model_oracle.py: the
+paper's Eq. 1 with the closing speed, the footprint and ruckig's stop, on the true states; no
+diagnostics of the filter are read); with nobody near it equals the nominal command once shaped
+and clamped to the velocity limits.
 """
 
 from __future__ import annotations
@@ -12,9 +14,9 @@ import math
 
 import numpy as np
 import pytest
+from model_oracle import body_to_world, braking_shortfall
 
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
-from safety_filter.stopping import oblique_approach_speed, rotation_during_stop
 
 DT = 0.05
 
@@ -37,74 +39,40 @@ def random_people(rng, count, center):
     return people
 
 
-def approach_excess(profile, velocity, accel, yaw_rate, person_bearing, margin):
-    """Independent recomputation of the braking check for one person [m/s] (<= 0 safe)."""
-    nu = profile.nu
-    speed = abs(velocity[0]) if nu == 2 else math.hypot(velocity[0], velocity[1])
-    heading = (
-        (0.0 if velocity[0] >= 0 else math.pi) if nu == 2 else math.atan2(velocity[1], velocity[0])
-    )
-    if nu == 2:
-        moving = abs(velocity[0]) > 1e-6
-        a0 = max(accel[0] * math.copysign(1, velocity[0]), 0.0) if moving else abs(accel[0])
-    else:
-        v, a = np.asarray(velocity[:2]), np.asarray(accel[:2])
-        if speed < 1e-6:
-            a0 = float(np.hypot(*a))
-        else:
-            along = float(a @ v) / speed
-            a0 = max(along, 0.0) + float(np.hypot(*(a - along * v / speed)))
-    dpsi = rotation_during_stop(
-        yaw_rate,
-        decel=profile.emergency_deceleration[-1],
-        jerk=profile.emergency_jerk[-1],
-        reaction_time=profile.t1,
-    )
-    bound = float(
-        oblique_approach_speed(
-            margin,
-            speed,
-            decel=profile.brake_deceleration,
-            jerk=profile.brake_jerk,
-            reaction_time=profile.t1,
-            accel=a0,
-        )
-    )
-    worst = max(
-        speed * math.cos(heading - person_bearing + d) for d in np.linspace(-dpsi, dpsi, 41)
-    )
-    return worst - bound
-
-
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
 def test_random_ticks_respect_limits_and_braking(robot):
     rng = np.random.default_rng(12 if robot == "go1" else 13)
     filt = SafetyFilter(FilterConfig(robot=robot))
-    profile = filt.profile
+    profile, params = filt.profile, filt.params
+    nu = profile.nu
     lower, upper = np.array(profile.min_velocity), np.array(profile.max_velocity)
     decel = np.array(profile.emergency_deceleration)
-    ticks, stops, checked = 0, 0, 0
+    ticks, stops, approaching, tight = 0, 0, 0, 0
+    worst = -math.inf
     for _case in range(150):
         filt.reset()
         pose = np.array([*rng.uniform(-5, 5, 2), rng.uniform(-math.pi, math.pi)])
         people = random_people(rng, int(rng.integers(0, 8)), pose[:2])
+        # nominal commands up to twice the limits: the output must stay within them
         nominal = Command(
-            float(rng.uniform(-0.5, 1.5)),
-            float(rng.uniform(-0.5, 0.5)) if robot == "go1" else 0.0,
+            float(rng.uniform(2 * lower[0], 2 * upper[0])),
+            float(rng.uniform(2 * lower[1], 2 * upper[1])) if nu == 3 else 0.0,
             float(rng.uniform(-1.0, 1.0)),
         )
-        previous = np.zeros(profile.nu)
+        # half the cases start with the robot already moving (the filter starts from it)
+        previous = np.zeros(nu)
+        if rng.random() < 0.5:
+            previous[0] = rng.uniform(0.0, upper[0])
+            if nu == 3:
+                previous[1] = rng.uniform(lower[1], upper[1]) / 2
         for k in range(10):
-            body = filt.smoother.velocity
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            vy = body[1] if profile.nu == 3 else 0.0
-            state = RobotState(
-                tuple(pose[:2]), pose[2], (c * body[0] - s * vy, s * body[0] + c * vy), body[-1]
-            )
+            velocity = body_to_world(previous, pose[2], nu)
+            state = RobotState(tuple(pose[:2]), pose[2], tuple(velocity), previous[-1])
             result = filt.step(nominal, state, people, t=k * DT)
             ticks += 1
             out = np.array([result.command.vx, result.command.vy, result.command.wz])
-            out = out[[0, 2]] if profile.nu == 2 else out
+            assert out[1] == 0.0 or nu == 3
+            out = out[[0, 2]] if nu == 2 else out
             assert np.all(np.isfinite(out))
             assert np.all(out >= lower - 1e-9) and np.all(out <= upper + 1e-9)
             assert np.all(np.abs(out - previous) <= decel * DT + 1e-9)
@@ -112,27 +80,21 @@ def test_random_ticks_respect_limits_and_braking(robot):
                 stops += 1
                 assert result.reason
             else:
-                accel = filt.smoother.acceleration
-                for person in result.diagnostics["people"]:
-                    index = next(i for i, p in enumerate(people) if p.id == person["id"])
-                    q = people[index].position
-                    bearing = math.atan2(q[1] - pose[1], q[0] - pose[0]) - pose[2]
-                    excess = approach_excess(
-                        profile, out, accel, abs(out[-1]), bearing, person["margin"]
-                    )
-                    assert excess <= 1e-7, (robot, person, out)
-                    checked += 1
+                # the tests' own oracle on the true states: every person given, considered
+                # by the filter or not, no diagnostics read
+                velocity = body_to_world(out, pose[2], nu)
+                accel = body_to_world(filt.smoother.acceleration, pose[2], nu)
+                for person in people:
+                    short = braking_shortfall(profile, params, pose, velocity, accel, person)
+                    assert short <= 1e-6, (robot, person, out, short)
+                    if short > -math.inf:
+                        approaching += 1
+                        tight += short > -0.2
+                        worst = max(worst, short)
             previous = out
             # move the robot with its own command (a tiny kinematic loop)
-            vx, vy_, w = (out[0], 0.0, out[1]) if profile.nu == 2 else out
-            mid = pose[2] + w * DT / 2
-            pose = pose + DT * np.array(
-                [
-                    math.cos(mid) * vx - math.sin(mid) * vy_,
-                    math.sin(mid) * vx + math.cos(mid) * vy_,
-                    w,
-                ]
-            )
+            mid = pose[2] + out[-1] * DT / 2
+            pose = pose + DT * np.array([*body_to_world(out, mid, nu), out[-1]])
             people = [
                 Person(
                     p.id,
@@ -143,7 +105,9 @@ def test_random_ticks_respect_limits_and_braking(robot):
                 )
                 for p in people
             ]
-    assert ticks == 1500 and checked > 1000
+    assert ticks == 1500
+    # the oracle had work to do: many approaching ticks, some of them close to the requirement
+    assert approaching > 1000 and tight >= 10, (approaching, tight, worst)
     assert stops < ticks * 0.2
 
 

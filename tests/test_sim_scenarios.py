@@ -86,7 +86,7 @@ def test_go1_uses_its_lateral_axis_and_scout_does_not(runs):
     go1 = runs[("passing", "go1")].log.commands()
     scout = runs[("passing", "scout_mini")].log.commands()
     assert np.all(scout[:, 1] == 0.0)
-    assert np.abs(go1[:, 1]).max() >= 0.0  # holonomic commands carry vy (may be 0 when unneeded)
+    assert np.abs(go1[:, 1]).max() > 0.05  # the Go1 side-steps the person it passes
 
 
 def commanded_approach_inside(log: RunLog) -> int:

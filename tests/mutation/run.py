@@ -1,0 +1,363 @@
+"""Mutation check: would the tests notice a deliberate bug?
+
+Copies the package and the tests to a scratch directory, applies each mutation of
+:data:`MUTATIONS` there on its own (a small exact search/replace in one source file), runs the
+tests named for it with a timeout, and prints a table:
+
+    mutation | tests run | result
+
+- ``killed``: the named tests failed (pytest exit 1): the bug was noticed.
+- ``survived``: they passed with the bug in place: a gap in the tests.
+- ``stale``: the search text is not (exactly once) in the file any more; the code moved and the
+  mutation must be updated. Never counted as killed.
+- ``timeout`` / ``error``: the tests hung, or pytest could not run them (collection error,
+  no tests): not counted as killed either.
+
+Before the mutations the named tests are run once on the unmutated copy; any failure there
+aborts (a mutation "killed" by a test that fails anyway proves nothing). Exit status 0 only when
+every mutation was killed.
+
+Usage (from the repository root)::
+
+    python tests/mutation/run.py                 # every mutation
+    python tests/mutation/run.py --list          # names only
+    python tests/mutation/run.py --only monitor-disabled --only closing-speed-ignored
+    python tests/mutation/run.py --timeout 300 --keep   # keep the scratch copy
+
+It never touches the working tree: only the scratch copy is edited. The suite runs with
+``SAFETY_FILTER_NATIVE=off`` (as tests/conftest.py sets), so a mutated casadi formula is what
+runs, never a cached compiled library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+#: What is copied to the scratch directory (tests import the package and their helpers).
+COPIED = ("safety_filter", "platforms", "tests", "pyproject.toml")
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """One deliberate bug: replace ``search`` (must occur exactly once) by ``replace`` in
+    ``path`` (relative to the repository root), then run ``tests`` (pytest node ids)."""
+
+    name: str
+    path: str
+    search: str
+    replace: str
+    tests: tuple[str, ...]
+
+
+FILTER = "safety_filter/filter.py"
+T_FILTER = "tests/test_filter.py"
+T_PROPS = "tests/test_filter_properties.py"
+T_LOOP = "tests/test_filter_closed_loop.py"
+T_CONS = "tests/test_constraints.py"
+T_ORACLE = "tests/test_filter_oracle.py"
+
+MUTATIONS: tuple[Mutation, ...] = (
+    Mutation(
+        "nan-person-position-accepted",
+        FILTER,
+        "                and finite(position[0])\n                and finite(position[1])\n",
+        "",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "nominal-not-clamped-when-free",
+        FILTER,
+        "            return self._shape(target, status, data, measured, start, record)",
+        "            return self._shape(u_nom, FilterStatus.FREE, data, measured, start, record)",
+        (T_FILTER, T_PROPS),
+    ),
+    Mutation(
+        "personalization-file-ignored",
+        FILTER,
+        "            stop_model=self.stop_model,",
+        "            stop_model=None,",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "monitor-disabled",
+        FILTER,
+        "            if not self._passes(proposal, measured):",
+        "            if False:",
+        (T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "closing-speed-ignored",
+        "safety_filter/constraints/braking.py",
+        "        closing=people[:, 1],\n        arithmetic=CASADI,",
+        "        closing=0.0,\n        arithmetic=CASADI,",
+        (T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "no-emergency-stop-on-solver-failure",
+        FILTER,
+        "            return self._emergency(FilterStatus.STOP, failure, start, record)",
+        "            return self._shape(u_nom, FilterStatus.CONSTRAINED, data, measured, start, "
+        "record)",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "reaction-time-ignored-in-braking",
+        "safety_filter/constraints/braking.py",
+        "        reaction_time=profile.t1,\n        accel=accel,\n        closing=people[:, 1],",
+        "        reaction_time=0.0,\n        accel=accel,\n        closing=people[:, 1],",
+        (T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "human-speed-term-dropped-from-d-safety",
+        "safety_filter/prediction.py",
+        "    d_now = speed * _direction_factor(abs_alpha, params) * human_time\n",
+        "    d_now = 0.0 * speed\n",
+        (T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "separation-row-sign-flipped",
+        "safety_filter/constraints/separation.py",
+        "    return ca.if_else(use, -coeff, 0.0), ca.if_else(use, rhs, FILLER)",
+        "    return ca.if_else(use, coeff, 0.0), ca.if_else(use, rhs, FILLER)",
+        (T_CONS,),
+    ),
+    Mutation(
+        "speed-cap-ignored",
+        "safety_filter/constraints/speed_cap.py",
+        "        rhs = self.shrink * field - ca.mtimes(grad_j, linearization)",
+        "        rhs = self.shrink * field - ca.mtimes(grad_j, linearization) + 100.0",
+        (T_FILTER, T_LOOP),
+    ),
+    Mutation(
+        "track-hold-dropped",
+        "safety_filter/tracks.py",
+        "        if t is None or self.hold_time <= 0.0:",
+        "        if True:",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "duplicate-ids-accepted",
+        FILTER,
+        "        if pid in ids:",
+        "        if False:",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "time-going-backwards-accepted",
+        FILTER,
+        "        if last_t is not None and t <= last_t:",
+        "        if last_t is not None and t == last_t:",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "ruckig-normal-limits-doubled",
+        "safety_filter/smoothing.py",
+        "        self._normal = self._input(profile.max_acceleration, profile.max_jerk, "
+        "emergency=False)",
+        "        self._normal = self._input(\n"
+        "            [2 * a for a in profile.max_acceleration],\n"
+        "            [2 * j for j in profile.max_jerk],\n"
+        "            emergency=False,\n"
+        "        )",
+        (T_FILTER, T_PROPS),
+    ),
+    Mutation(
+        "emergency-stop-limits-doubled",
+        "safety_filter/smoothing.py",
+        "        self._emergency = self._input(\n"
+        "            profile.emergency_deceleration, profile.emergency_jerk, emergency=True\n"
+        "        )",
+        "        self._emergency = self._input(\n"
+        "            [2 * a for a in profile.emergency_deceleration],\n"
+        "            [2 * j for j in profile.emergency_jerk],\n"
+        "            emergency=True,\n"
+        "        )",
+        (T_FILTER, T_PROPS),
+    ),
+    Mutation(
+        "direction-factor-undercuts-closing-speed",
+        "safety_filter/prediction.py",
+        "    return ca.fmax(linear, ca.fmax(ca.cos(abs_alpha), 0.0))",
+        "    return linear",
+        (T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "footprint-ignored-in-required-distance",
+        "safety_filter/prediction.py",
+        "    req_now = d_now + ca.fmax(_extent(bearing, rotation, corners) - params.robot_size, "
+        "0.0)",
+        "    req_now = d_now",
+        (T_LOOP, T_ORACLE),
+    ),
+    Mutation(
+        "engaged-stop-target-ignored",
+        "safety_filter/prediction.py",
+        "    target = ca.if_else(engaged, ca.fmax(stop, req_now), req_now)",
+        "    target = req_now",
+        (T_LOOP,),
+    ),
+    Mutation(
+        "farthest-people-fill-the-slots",
+        "safety_filter/qp.py",
+        '    chosen = candidates[distance_all[candidates].argsort(kind="stable")][:K]',
+        '    chosen = candidates[(-distance_all[candidates]).argsort(kind="stable")][:K]',
+        (T_FILTER, T_ORACLE),
+    ),
+    Mutation(
+        "invalid-input-passes-the-nominal",
+        FILTER,
+        "            return self._emergency(FilterStatus.INVALID_INPUT, problem, start, {})",
+        "            return FilterResult(nominal, FilterStatus.INVALID_INPUT, problem, {})",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "hard-row-violation-accepted",
+        FILTER,
+        "        if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too",
+        "        if violation > 1e9:",
+        (T_FILTER,),
+    ),
+    Mutation(
+        "heading-rotation-ignored-in-monitor",
+        "safety_filter/constraints/braking.py",
+        "        motion[2] = rotation_during_stop(",
+        "        motion[2] = 0.0 * rotation_during_stop(",
+        (T_PROPS, T_ORACLE, T_LOOP),
+    ),
+)
+
+
+def copy_tree(destination: Path) -> None:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache", "*.egg-info")
+    for name in COPIED:
+        source = ROOT / name
+        if source.is_dir():
+            shutil.copytree(source, destination / name, ignore=ignore)
+        elif source.exists():
+            shutil.copy2(source, destination / name)
+
+
+def run_tests(scratch: Path, tests: tuple[str, ...], timeout: float) -> tuple[str, str, float]:
+    """(pytest outcome, first failing test, seconds): outcome "passed", "failed", "timeout" or
+    "error"."""
+    env = dict(os.environ, PYTHONPATH=str(scratch), SAFETY_FILTER_NATIVE="off")
+    command = [
+        sys.executable,
+        "-m",
+        "pytest",
+        "-x",
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "-p",
+        "no:randomly",
+        *tests,
+    ]
+    start = time.monotonic()
+    try:
+        done = subprocess.run(
+            command, cwd=scratch, env=env, capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        return "timeout", "", time.monotonic() - start
+    seconds = time.monotonic() - start
+    outcome = {0: "passed", 1: "failed"}.get(done.returncode, "error")
+    if outcome == "error":
+        tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
+        print(f"    pytest exit {done.returncode}: " + " | ".join(tail), file=sys.stderr)
+    failing = [line.split()[1] for line in done.stdout.splitlines() if line.startswith("FAILED ")]
+    first = failing[0].split("/")[-1] if failing else ""
+    return outcome, first, seconds
+
+
+def check_scratch_imports(scratch: Path) -> None:
+    """The scratch copy, not the installed package, must be what the tests import."""
+    env = dict(os.environ, PYTHONPATH=str(scratch))
+    found = subprocess.run(
+        [sys.executable, "-c", "import safety_filter; print(safety_filter.__file__)"],
+        cwd=scratch,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    if not Path(found).resolve().is_relative_to(scratch.resolve()):
+        raise SystemExit(f"the scratch copy is not imported (got {found}); aborting")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", action="append", default=[], help="run this mutation only")
+    parser.add_argument("--list", action="store_true", help="list the mutations and exit")
+    parser.add_argument("--timeout", type=float, default=300.0, help="per mutation [s]")
+    parser.add_argument("--keep", action="store_true", help="keep the scratch directory")
+    args = parser.parse_args(argv)
+    names = [m.name for m in MUTATIONS]
+    if len(set(names)) != len(names):
+        raise SystemExit("duplicate mutation names")
+    unknown = sorted(set(args.only) - set(names))
+    if unknown:
+        raise SystemExit(f"unknown mutation(s): {', '.join(unknown)}")
+    chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
+    if args.list:
+        for m in chosen:
+            print(f"{m.name}: {m.path} -> {' '.join(m.tests)}")
+        return 0
+
+    scratch = Path(tempfile.mkdtemp(prefix="safety-filter-mutation-"))
+    try:
+        copy_tree(scratch)
+        check_scratch_imports(scratch)
+        baseline = tuple(sorted({t for m in chosen for t in m.tests}))
+        outcome, _, seconds = run_tests(scratch, baseline, args.timeout * 2)
+        print(f"baseline (unmutated): {outcome} in {seconds:.0f} s: {' '.join(baseline)}")
+        if outcome != "passed":
+            print("the named tests do not pass unmutated: fix that first", file=sys.stderr)
+            return 2
+        rows = []
+        for m in chosen:
+            target = scratch / m.path
+            original = target.read_text(encoding="utf-8")
+            count = original.count(m.search)
+            if count != 1:
+                result, first, seconds = f"stale (search text found {count} times)", "", 0.0
+            else:
+                target.write_text(original.replace(m.search, m.replace), encoding="utf-8")
+                try:
+                    outcome, first, seconds = run_tests(scratch, m.tests, args.timeout)
+                finally:
+                    target.write_text(original, encoding="utf-8")
+                result = {"failed": "killed", "passed": "survived"}.get(outcome, outcome)
+            tests = " ".join(Path(t).name for t in m.tests)
+            rows.append((m.name, tests, result, first, seconds))
+            print(f"  {m.name}: {result} ({seconds:.0f} s)", file=sys.stderr, flush=True)
+    finally:
+        if args.keep:
+            print(f"scratch copy kept in {scratch}")
+        else:
+            shutil.rmtree(scratch, ignore_errors=True)
+
+    header = ("mutation", "tests run", "result", "first failing test")
+    table = [header, *((n, t, r, f) for n, t, r, f, _ in rows)]
+    width = [max(len(row[i]) for row in table) for i in range(len(header))]
+    print()
+    for j, row in enumerate(table):
+        print("| " + " | ".join(cell.ljust(w) for cell, w in zip(row, width, strict=True)) + " |")
+        if j == 0:
+            print("|" + "|".join("-" * (w + 2) for w in width) + "|")
+    killed = sum(row[2] == "killed" for row in rows)
+    print(f"\n{killed} of {len(rows)} killed")
+    return 0 if killed == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
