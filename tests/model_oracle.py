@@ -29,8 +29,7 @@ from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
 STILL = 1e-6
 
 
-def ruckig_stop(speed: float, accel: float, decel: float, jerk: float) -> tuple[float, float]:
-    """(distance [m], duration [s]) of ruckig's time-optimal stop from ``speed``, ``accel``."""
+def _stop_trajectory(speed: float, accel: float, decel: float, jerk: float) -> Trajectory:
     inp = InputParameter(1)
     inp.control_interface = ControlInterface.Velocity
     inp.current_position = [0.0]
@@ -43,7 +42,50 @@ def ruckig_stop(speed: float, accel: float, decel: float, jerk: float) -> tuple[
     trajectory = Trajectory(1)
     result = Ruckig(1).calculate(inp, trajectory)
     assert result in (Result.Working, Result.Finished), result
+    return trajectory
+
+
+def ruckig_stop(speed: float, accel: float, decel: float, jerk: float) -> tuple[float, float]:
+    """(distance [m], duration [s]) of ruckig's time-optimal stop from ``speed``, ``accel``."""
+    trajectory = _stop_trajectory(speed, accel, decel, jerk)
     return trajectory.at_time(trajectory.duration)[0][0], trajectory.duration
+
+
+def turning_stop_approach(profile, yaw, velocity, accel, yaw_rate, yaw_accel, unit, step=0.002):
+    """Largest travel [m] towards the direction ``unit`` (world) of the robot's path while it
+    reacts (t1, command held) and stops, its heading still turning: the translational speed
+    follows ruckig's stop at the braking limits along the body-frame direction of ``velocity``,
+    the yaw rate ruckig's stop at the yaw axis' emergency limits; the body (and so the path)
+    turns meanwhile. ``velocity``, ``accel`` world frame (2,); ``yaw_rate`` [rad/s],
+    ``yaw_accel`` [rad/s^2]."""
+    v = np.asarray(velocity, float)
+    speed = float(np.hypot(*v))
+    along = float(np.asarray(accel, float) @ v) / speed
+    translational = slice(0, profile.nu - 1)
+    translation = _stop_trajectory(
+        speed,
+        along,
+        min(profile.emergency_deceleration[translational]),
+        min(profile.emergency_jerk[translational]),
+    )
+    w0 = abs(yaw_rate)
+    turning = _stop_trajectory(
+        w0,
+        math.copysign(1.0, yaw_rate) * yaw_accel if w0 > 0 else 0.0,
+        profile.emergency_deceleration[-1],
+        profile.emergency_jerk[-1],
+    )
+    direction = math.atan2(v[1], v[0]) - yaw  # of the motion, body frame (kept while braking)
+    t1 = profile.t1
+    times = np.arange(0.0, t1 + max(translation.duration, turning.duration) + step, step)
+    braking = np.minimum(np.maximum(times - t1, 0.0), translation.duration)
+    slowing = np.minimum(np.maximum(times - t1, 0.0), turning.duration)
+    s = np.array([translation.at_time(float(t))[1][0] for t in braking])
+    w = np.array([turning.at_time(float(t))[1][0] for t in slowing]) * math.copysign(1, yaw_rate)
+    heading = yaw + step * np.concatenate(([0.0], np.cumsum(w)[:-1]))
+    angle = heading + direction
+    path = np.cumsum(step * s[:, None] * np.column_stack((np.cos(angle), np.sin(angle))), axis=0)
+    return float(max(np.max(path @ unit), 0.0))
 
 
 def eq1_safety_distance(closing: float, params, robot_size: float, radius=None) -> float:
@@ -62,27 +104,38 @@ def footprint_reach(profile, bearing: float) -> float:
     )
 
 
-def braking_shortfall(profile, params, pose, velocity, accel, person) -> float:
+def braking_shortfall(
+    profile, params, pose, velocity, accel, person, yaw_rate=None, yaw_accel=0.0
+) -> float:
     """How far [m] the robot would end inside ``person``'s requirement if it braked now
     (<= 0: safe; -inf when the robot does not move towards the person).
 
     ``pose`` (x, y, yaw) [m, rad], ``velocity`` and ``accel`` the robot's translational velocity
     [m/s] and acceleration [m/s^2] in the world frame, ``person`` a :class:`Person` (true state).
+    With ``yaw_rate`` [rad/s] (and ``yaw_accel``) the path turns while the robot stops
+    (:func:`turning_stop_approach`, integrated numerically); without, it is straight.
     """
     rel = np.asarray(person.position, float) - np.asarray(pose[:2], float)
     distance = float(np.hypot(*rel))
     unit = rel / distance
     v = np.asarray(velocity, float)
-    approach = float(v @ unit)
-    if approach <= STILL:
-        return -math.inf
     speed = float(np.hypot(*v))
+    if speed <= STILL:
+        return -math.inf
+    approach = float(v @ unit)
     along = float(np.asarray(accel, float) @ v) / speed  # speeding up along the path
     translational = slice(0, profile.nu - 1)
     decel = min(profile.emergency_deceleration[translational])
     jerk = min(profile.emergency_jerk[translational])
     stop, duration = ruckig_stop(speed, along, decel, jerk)
     robot_travel = (speed * profile.t1 + stop) * approach / speed  # towards the person
+    if yaw_rate is not None and yaw_rate != 0.0:
+        robot_travel = max(
+            robot_travel,
+            turning_stop_approach(profile, pose[2], v, accel, yaw_rate, yaw_accel, unit),
+        )
+    if robot_travel <= STILL:  # not moving towards the person: nothing the robot can do
+        return -math.inf
     closing = max(-float(np.asarray(person.velocity, float) @ unit), 0.0)
     person_travel = closing * (profile.t1 + duration)
     bearing = math.atan2(unit[1], unit[0]) - pose[2]

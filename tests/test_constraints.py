@@ -202,7 +202,8 @@ def test_casadi_prediction_matches_the_proxemics_modules(name):
 
 
 def _tick_problem(name, people):
-    filt = SafetyFilter(FilterConfig(robot=name))
+    # a generous solve-time limit: the status asserted below must not depend on machine load
+    filt = SafetyFilter(FilterConfig(robot=name, time_limit=10.0))
     result = filt.step(Command(0.8), RobotState(), people, t=0.0)
     return filt, result
 

@@ -14,7 +14,14 @@ from safety_filter.solvers import SolveResult, SolveStatus
 ROBOTS = ["scout_mini", "go1"]
 
 
+#: Solve-time limit of the tests' filters [s]: these tests are about what the filter decides, and
+#: on a loaded machine the default 20 ms wall-clock limit turns some solves into flagged stops
+#: (issue 14, item 1).
+TIME_LIMIT = 10.0
+
+
 def fresh(robot="scout_mini", **kwargs) -> SafetyFilter:
+    kwargs.setdefault("time_limit", TIME_LIMIT)
     return SafetyFilter(FilterConfig(robot=robot, **kwargs))
 
 

@@ -16,6 +16,9 @@ from model_oracle import eq1_safety_distance, footprint_reach
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 
 DT = 0.05
+#: Solve-time limit [s]: what the filter decides must not depend on machine load (the default
+#: 20 ms wall-clock limit flags late solves as stops on a busy machine, issue 14 item 1).
+TIME_LIMIT = 10.0
 
 
 def requirement(filt, pose, person_xy, closing=0.0):
@@ -29,7 +32,7 @@ def requirement(filt, pose, person_xy, closing=0.0):
 
 def run(robot, people, nominal, ticks=300, start=(0.0, 0.0, 0.0)):
     """Drive the robot with the filter's output; returns poses, outputs and results."""
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     pose = np.array(start, dtype=float)
     poses, results = [], []
     for k in range(ticks):
@@ -88,7 +91,7 @@ def test_noisy_positions_at_the_stop_target_never_trip_an_emergency_stop(robot):
     settles in the physical-interaction zone, without a flagged stop (the monitor checks the
     safety requirement, the stop target is the plan's), and never inside the safety distance."""
     rng = np.random.default_rng(3)
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     pose, statuses, distances = np.zeros(3), [], []
     for k in range(400):
         body = filt.smoother.velocity
@@ -123,7 +126,7 @@ def test_person_inside_the_robot_never_approaches_and_can_leave(robot):
 def test_person_crossing_in_front_of_the_go1_is_never_reached():
     person_start = np.array([3.0, -3.0])
     velocity = np.array([0.0, 1.0])
-    filt = SafetyFilter(FilterConfig(robot="go1"))
+    filt = SafetyFilter(FilterConfig(robot="go1", time_limit=TIME_LIMIT))
     pose = np.zeros(3)
     min_gap = math.inf
     for k in range(200):
@@ -165,7 +168,7 @@ def test_person_overtaking_close_beside_is_never_approached_once_ahead(robot):
     bearing sweeps from behind to ahead within the robot's stop. The braking rows must cover the
     bearings they take meanwhile, so the robot never moves towards them while they are inside
     its required distance (margin <= 0), in particular once they are ahead."""
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     velocity = np.array([1.5, 0.0])
     start = np.array([-2.0, 0.25])
     pose = np.zeros(3)

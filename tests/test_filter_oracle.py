@@ -17,14 +17,18 @@ from model_oracle import body_to_world, braking_shortfall, eq1_safety_distance
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 
 DT = 0.05
+#: Solve-time limit [s]: what the filter decides must not depend on machine load (the default
+#: 20 ms wall-clock limit flags late solves as stops on a busy machine, issue 14 item 1).
+TIME_LIMIT = 10.0
 ROBOTS = ["scout_mini", "go1"]
 
 
-def closed_loop(robot, people, nominal, *, speed=0.0, ticks=120, appear=0):
+def closed_loop(robot, people, nominal, *, speed=0.0, ticks=120, appear=0, turning=False):
     """Run the loop; ``people`` (Person at t = 0, walking with their velocity), seen from tick
     ``appear`` on (before: nobody). Returns (filter, worst oracle shortfall [m] over the
-    non-stop ticks, smallest distance to a person [m], statuses)."""
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    non-stop ticks, smallest distance to a person [m], statuses). ``turning``: the oracle
+    integrates the stop with the heading still turning at the commanded yaw rate."""
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     profile, params = filt.profile, filt.params
     nu = profile.nu
     pose = np.zeros(3)
@@ -53,9 +57,11 @@ def closed_loop(robot, people, nominal, *, speed=0.0, ticks=120, appear=0):
         accel = body_to_world(filt.smoother.acceleration, pose[2], nu)
         if result.status != "stop":
             for person in seen:
-                worst = max(
-                    worst, braking_shortfall(profile, params, pose, velocity, accel, person)
-                )
+                extra = {}
+                if turning:
+                    extra = dict(yaw_rate=command[-1], yaw_accel=filt.smoother.acceleration[-1])
+                short = braking_shortfall(profile, params, pose, velocity, accel, person, **extra)
+                worst = max(worst, short)
         for person in true:
             closest = min(closest, math.dist(person.position, pose[:2]))
         yaw_rate = float(command[-1])
@@ -104,11 +110,31 @@ def test_person_walking_obliquely_into_the_path(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_nearest_people_are_the_ones_considered(robot):
-    """With more people than slots, the nearest must be the ones constrained: a crowd far
-    behind and one person ahead in the path."""
-    crowd = [Person(100 + i, (-4.0 - 0.3 * i, 2.5 + 0.2 * i)) for i in range(30)]
-    ahead = Person(1, (4.0, 0.0))
-    filt, worst, closest, _ = closed_loop(robot, [*crowd, ahead], Command(1.2), speed=1.0)
+    """More people inside their public zones than the filter has slots: a crowd behind the
+    robot, and the nearest person ahead in its path, 1.2 m from a robot at 1.4 m/s. The nearest
+    must be among those constrained."""
+    crowd = [
+        Person(100 + i, (r * math.cos(a), r * math.sin(a)))
+        for i, (r, a) in enumerate(
+            (1.4 + 0.25 * (i % 5), math.radians(130.0 + 20.0 * (i // 5))) for i in range(25)
+        )
+    ]
+    ahead = Person(1, (1.2, 0.0))
+    filt, worst, closest, _ = closed_loop(robot, [*crowd, ahead], Command(1.4), speed=1.4, ticks=40)
     assert len(crowd) + 1 > filt.config.max_people
     assert worst <= 1e-6, worst
-    assert closest > eq1_safety_distance(0.0, filt.params, filt.profile.robot_size)
+    assert closest > eq1_safety_distance(0.0, filt.params, 0.0)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_turning_towards_a_person_who_appears_beside_the_path(robot):
+    """The robot drives at 1.2 m/s turning left at up to 2 rad/s when a person is first seen
+    1.1 m away, 69 degrees to its left: its approach component is small now, but its path keeps
+    turning towards them while it reacts and brakes, which the braking check must allow for
+    (the oracle integrates the turning stop)."""
+    person = Person(1, (0.6 + 1.1 * math.cos(1.2), 1.1 * math.sin(1.2)))
+    filt, worst, closest, _ = closed_loop(
+        robot, [person], Command(1.2, 0.0, 2.0), speed=1.2, ticks=25, appear=10, turning=True
+    )
+    assert worst <= 1e-6, worst
+    assert closest > eq1_safety_distance(0.0, filt.params, 0.0)

@@ -19,6 +19,9 @@ from model_oracle import body_to_world, braking_shortfall
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 
 DT = 0.05
+#: Solve-time limit [s]: what the filter decides must not depend on machine load (the default
+#: 20 ms wall-clock limit flags late solves as stops on a busy machine, issue 14 item 1).
+TIME_LIMIT = 10.0
 
 
 def random_people(rng, count, center):
@@ -42,7 +45,7 @@ def random_people(rng, count, center):
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
 def test_random_ticks_respect_limits_and_braking(robot):
     rng = np.random.default_rng(12 if robot == "go1" else 13)
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     profile, params = filt.profile, filt.params
     nu = profile.nu
     lower, upper = np.array(profile.min_velocity), np.array(profile.max_velocity)
@@ -114,20 +117,22 @@ def test_random_ticks_respect_limits_and_braking(robot):
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
 def test_output_equals_nominal_when_nobody_is_near(robot):
     rng = np.random.default_rng(14)
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     profile = filt.profile
+    lower, upper = np.array(profile.min_velocity), np.array(profile.max_velocity)
     for _case in range(100):
         filt.reset()
-        nominal = np.minimum(
-            rng.uniform(profile.min_velocity, profile.max_velocity), profile.max_velocity
-        )
+        # up to twice the limits: what comes out is the nominal clamped to them
+        nominal = rng.uniform(2 * lower, 2 * upper)
         command = Command(
             float(nominal[0]), float(nominal[1]) if profile.nu == 3 else 0.0, float(nominal[-1])
         )
+        clamped = np.clip(nominal, lower, upper)
         far = [Person(i, tuple(rng.uniform(30, 60, 2) * rng.choice([-1, 1], 2))) for i in range(3)]
         for k in range(60):
             result = filt.step(command, RobotState(), far, t=k * DT)
-            assert result.status == "free"
+            inside = np.all((nominal >= lower) & (nominal <= upper))
+            assert result.status == ("free" if inside else "constrained")
         got = np.array([result.command.vx, result.command.vy, result.command.wz])
-        want = np.array(command.as_tuple())
+        want = np.array([clamped[0], clamped[1] if profile.nu == 3 else 0.0, clamped[-1]])
         np.testing.assert_allclose(got, want, atol=1e-9)

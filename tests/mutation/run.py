@@ -274,7 +274,11 @@ def run_tests(scratch: Path, tests: tuple[str, ...], timeout: float) -> tuple[st
     if outcome == "error":
         tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
         print(f"    pytest exit {done.returncode}: " + " | ".join(tail), file=sys.stderr)
-    failing = [line.split()[1] for line in done.stdout.splitlines() if line.startswith("FAILED ")]
+    failing = [
+        line[len("FAILED ") :].split(" - ")[0]
+        for line in done.stdout.splitlines()
+        if line.startswith("FAILED ")
+    ]
     first = failing[0].split("/")[-1] if failing else ""
     return outcome, first, seconds
 
