@@ -9,6 +9,7 @@ requirement (closing speed included) plus its footprint; and the robot never tou
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,9 +25,10 @@ ROBOTS = ["scout_mini", "go1"]
 
 
 def closed_loop(robot, people, nominal, *, speed=0.0, ticks=120, appear=0, turning=False):
-    """Run the loop; ``people`` (Person at t = 0, walking with their velocity), seen from tick
-    ``appear`` on (before: nobody). Returns (filter, worst oracle shortfall [m] over the
-    non-stop ticks, smallest distance to a person [m], statuses). ``turning``: the oracle
+    """Run the loop; ``people`` (Person at t = 0, walking with their velocity, or a function of
+    the time giving the people then), seen from tick ``appear`` on (before: nobody). Returns
+    (filter, worst oracle shortfall [m] over the non-stop ticks, smallest distance to a person
+    [m], statuses). ``turning``: the oracle
     integrates the stop with the heading still turning at the commanded yaw rate."""
     filt = SafetyFilter(FilterConfig(robot=robot, time_limit=TIME_LIMIT))
     profile, params = filt.profile, filt.params
@@ -37,16 +39,20 @@ def closed_loop(robot, people, nominal, *, speed=0.0, ticks=120, appear=0, turni
     worst, closest, statuses = -math.inf, math.inf, []
     for k in range(ticks):
         t = k * DT
-        true = [
-            Person(
-                p.id,
-                (p.position[0] + p.velocity[0] * t, p.position[1] + p.velocity[1] * t),
-                p.velocity,
-                radius=p.radius,
-                engaged=p.engaged,
-            )
-            for p in people
-        ]
+        true = (
+            people(t)
+            if callable(people)
+            else [
+                Person(
+                    p.id,
+                    (p.position[0] + p.velocity[0] * t, p.position[1] + p.velocity[1] * t),
+                    p.velocity,
+                    radius=p.radius,
+                    engaged=p.engaged,
+                )
+                for p in people
+            ]
+        )
         state = RobotState(tuple(pose[:2]), pose[2], tuple(velocity), yaw_rate)
         seen = true if k >= appear else []
         result = filt.step(nominal, state, seen, t=t)
@@ -138,3 +144,32 @@ def test_turning_towards_a_person_who_appears_beside_the_path(robot):
     )
     assert worst <= 1e-6, worst
     assert closest > eq1_safety_distance(0.0, filt.params, 0.0)
+
+
+#: The ETH/UCY pedestrian files, when the checkout sits beside them (skipped otherwise).
+PEDESTRIANS = [
+    base / "shared" / "data" / "pedestrians" / "crowds_zara01.txt"
+    for base in Path(__file__).resolve().parents[2:4]
+]
+
+
+@pytest.mark.skipif(
+    not any(path.is_file() for path in PEDESTRIANS), reason="pedestrian data not present"
+)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_real_pedestrians_crossing_the_robot_path(robot):
+    """Recorded pedestrians (UCY Zara, replayed: they do not react to the robot) around a robot
+    driving across the street: the oracle holds on every tick with their true states."""
+    from safety_filter.sim.trajectories import read_tracks
+
+    tracks = read_tracks(next(path for path in PEDESTRIANS if path.is_file()))
+    start = tracks.start + 60.0
+    offset = (-6.0, -6.0)  # the street's middle near the robot's start
+
+    def people(t):
+        return tracks.people(start + t, offset=offset)
+
+    assert max(len(people(k * DT)) for k in range(0, 200, 20)) >= 3
+    _, worst, _, statuses = closed_loop(robot, people, Command(1.0), speed=0.0, ticks=200)
+    assert -0.6 < worst <= 1e-6, worst  # it did drive towards people, close to the requirement
+    assert statuses.count("invalid_input") == 0
