@@ -10,8 +10,10 @@ geometry, and the robot's stop from ruckig directly:
   the robot's reference point, the footprint is a rectangle around it);
 - the claim: if the robot started braking now (the command held for the reaction time t1, then
   ruckig's jerk-limited stop along its path at the robot's emergency braking limits, from the
-  commanded speed and acceleration), and the person kept closing in at their current closing
-  speed during that time, the robot would still be outside that requirement when it stands.
+  commanded speed and acceleration; optionally with the heading still turning at the commanded
+  yaw rate until the yaw axis' own ruckig stop, the path integrated numerically), and the
+  person kept closing in at their current closing speed during that time, the robot would
+  still be outside that requirement when it stands.
 
 The filter's own bound is more conservative (it allows for heading changes, bearing sweeps and
 a closed-form upper bound of the stop): a correct filter satisfies this oracle on every tick it

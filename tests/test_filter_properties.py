@@ -3,8 +3,8 @@
 Every output is finite and within the velocity limits; it changes no faster than the emergency
 deceleration allows; unless it is the emergency stop, it is never faster towards a person than
 the braking requirement allows, judged by the tests' own oracle (tests/model_oracle.py: the
-paper's Eq. 1 with the closing speed, the footprint and ruckig's stop, on the true states; no
-diagnostics of the filter are read); with nobody near it equals the nominal command once shaped
+paper's Eq. 1 with the closing speed, the footprint and ruckig's stop with the heading still
+turning, on the true states; no diagnostics of the filter are read); with nobody near it equals the nominal command once shaped
 and clamped to the velocity limits.
 """
 
@@ -87,8 +87,11 @@ def test_random_ticks_respect_limits_and_braking(robot):
                 # by the filter or not, no diagnostics read
                 velocity = body_to_world(out, pose[2], nu)
                 accel = body_to_world(filt.smoother.acceleration, pose[2], nu)
+                turning = dict(yaw_rate=out[-1], yaw_accel=filt.smoother.acceleration[-1])
                 for person in people:
-                    short = braking_shortfall(profile, params, pose, velocity, accel, person)
+                    short = braking_shortfall(
+                        profile, params, pose, velocity, accel, person, **turning
+                    )
                     assert short <= 1e-6, (robot, person, out, short)
                     if short > -math.inf:
                         approaching += 1

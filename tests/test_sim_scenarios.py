@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from model_oracle import eq1_safety_distance, footprint_reach
 
 from safety_filter.exceptions import ConfigError, TrajectoryFormatError
 from safety_filter.proxemics import person_fields
@@ -48,6 +49,35 @@ def test_never_inside_a_safety_distance_while_approaching(runs, name, robot):
     assert m.ticks_inside_safety_moving_towards == 0
     assert m.min_safety_margin > 0
     assert m.invalid_input_count == 0
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("name", SCRIPTED)
+def test_true_states_never_inside_the_eq1_requirement_while_approaching(runs, name, robot):
+    """Recomputed from the log's true states with the tests' own formulas (paper Eq. 1 with
+    the person's closing speed, plus the footprint beyond robot_size towards them), not from
+    the filter's or the metrics' own: no tick has the robot inside a person's requirement while
+    it moves towards them."""
+    from safety_filter.config import RobotProfile
+
+    log = runs[(name, robot)].log
+    profile, params = RobotProfile.preset(robot), log.params
+    position, velocity, yaw = log.robot_position, log.robot_velocity, log.robot("yaw")
+    checked = 0
+    for k, tick in enumerate(log.ticks):
+        checked += len(tick["people"])
+        for person in tick["people"]:
+            rel = np.array([person["x"], person["y"]]) - position[k]
+            distance = float(np.hypot(*rel))
+            unit = rel / distance
+            closing = max(-float(np.array([person["vx"], person["vy"]]) @ unit), 0.0)
+            bearing = math.atan2(unit[1], unit[0]) - yaw[k]
+            beyond = max(footprint_reach(profile, bearing) - profile.robot_size, 0.0)
+            radius = person.get("radius")
+            required = eq1_safety_distance(closing, params, profile.robot_size, radius) + beyond
+            towards = float(velocity[k] @ unit)
+            assert not (distance < required and towards > MOVING_TOWARDS), (k, person)
+    assert checked > 0
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

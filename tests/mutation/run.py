@@ -233,6 +233,20 @@ MUTATIONS: tuple[Mutation, ...] = (
         "        motion[2] = 0.0 * rotation_during_stop(",
         (T_PROPS, T_ORACLE, T_LOOP),
     ),
+    Mutation(
+        "bearing-sweep-ignored",
+        "safety_filter/constraints/braking.py",
+        "    return bearing + (low + high) / 2, (high - low) / 2",
+        "    return bearing + 0.0 * low, 0.0 * high",
+        (T_LOOP, T_PROPS, T_ORACLE),
+    ),
+    Mutation(
+        "arrival-hold-never-engages",
+        "safety_filter/arrival.py",
+        "                self.held.add(pid)",
+        "                pass",
+        ("tests/test_arrival.py", T_LOOP),
+    ),
 )
 
 
