@@ -4,8 +4,8 @@ Every output is finite and within the velocity limits; it changes no faster than
 deceleration allows; unless it is the emergency stop, it is never faster towards a person than
 the braking requirement allows, judged by the tests' own oracle (tests/model_oracle.py: the
 paper's Eq. 1 with the closing speed, the footprint and ruckig's stop with the heading still
-turning, on the true states; no diagnostics of the filter are read); with nobody near it equals the nominal command once shaped
-and clamped to the velocity limits.
+turning, on the true states; no diagnostics of the filter are read); with nobody near it equals
+the nominal command once shaped and clamped to the velocity limits.
 """
 
 from __future__ import annotations
