@@ -202,7 +202,8 @@ def test_casadi_prediction_matches_the_proxemics_modules(name):
 
 
 def _tick_problem(name, people):
-    filt = SafetyFilter(FilterConfig(robot=name))
+    # a generous solve-time limit: the status asserted below must not depend on machine load
+    filt = SafetyFilter(FilterConfig(robot=name, time_limit=10.0))
     result = filt.step(Command(0.8), RobotState(), people, t=0.0)
     return filt, result
 
@@ -238,7 +239,10 @@ def test_person_inside_only_non_approaching_commands_are_feasible(name):
                 heading = math.pi
             for delta in np.linspace(-data_rotation, data_rotation, 9):
                 assert speed * math.cos(heading + delta - bearing) <= 1e-9
-    assert result.command.vx <= 1e-9 or result.status in ("stop", "constrained")
+    # the command sent does not move towards the person either (the robot started at rest)
+    approach = result.command.vx * math.cos(bearing) + result.command.vy * math.sin(bearing)
+    assert approach <= 1e-9
+    assert result.status == "constrained" and result.reason == ""
 
 
 @pytest.mark.parametrize("name", ["scout_mini", "go1"])
