@@ -15,8 +15,8 @@ One tick (:meth:`SafetyFilter.step`):
    :mod:`.arrival`); when it fails, the translational target is scaled down until the shaped
    command passes (normal braking), else the emergency stop is sent ("stop").
 
-With nobody inside a public zone no QP is solved and the output is the nominal command (within
-the velocity limits) shaped by ruckig, status "free".
+With nobody inside a public zone no QP is solved and the output is the nominal command shaped by
+ruckig, status "free" ("constrained" when clamping to the velocity limits changed it).
 
 The contract: :meth:`SafetyFilter.step` never raises (a fault inside the tick is a flagged stop,
 and if even the stop fails, a clipped-arithmetic deceleration); the output never leaves the

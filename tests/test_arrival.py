@@ -34,7 +34,7 @@ def test_robot_holds_at_the_target_and_follows_a_person_who_steps_back(robot):
     """Noisy (2 cm) positions of an engaged standing person: the robot stops, holds (it does
     not creep closer), and approaches again when the person steps 0.4 m back."""
     rng = np.random.default_rng(4)
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=None))
     dt, pose, distances = 0.05, np.zeros(3), []
     for k in range(700):
         where = 6.0 if k < 400 else 6.4

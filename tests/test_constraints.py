@@ -121,7 +121,7 @@ def tick_data(filt, people, state=(0.0, 0.0, 0.0), nominal=0.8):
 def test_footprint_reach_is_the_support_function_over_the_turn(name):
     """required - d_safety + robot_size is the footprint's support towards the person over
     every heading within the allowed rotation (when it exceeds robot_size)."""
-    filt = SafetyFilter(FilterConfig(robot=name))
+    filt = SafetyFilter(FilterConfig(robot=name, time_limit=None))
     profile = filt.profile
     corners = np.asarray(profile.footprint_corners)
     rng = np.random.default_rng(5)
@@ -142,7 +142,7 @@ def test_casadi_prediction_matches_the_proxemics_modules(name):
     """The casadi formulas of the safety distance and the speed field equal the reference
     implementations (directional_safety_distance, person_fields); the field's derivative
     matches finite differences through the rollout."""
-    filt = SafetyFilter(FilterConfig(robot=name))
+    filt = SafetyFilter(FilterConfig(robot=name, time_limit=None))
     params = filt.params
     rng = np.random.default_rng(9)
     people = [
@@ -275,7 +275,7 @@ def test_separation_rows_keep_linearised_positions_outside(name):
 
 
 def test_braking_bound_of_tick_matches_stopping_module():
-    filt = SafetyFilter(FilterConfig(robot="scout_mini"))
+    filt = SafetyFilter(FilterConfig(robot="scout_mini", time_limit=None))
     data = tick_data(filt, [Person(1, (1.5, 0.0))])
     profile = filt.profile
     expected = oblique_approach_speed(

@@ -17,6 +17,8 @@ DT = 0.05
 
 
 def fresh(robot: str = "scout_mini", **settings) -> SafetyFilter:
+    """A filter without a wall-clock limit: outcomes never depend on machine load."""
+    settings.setdefault("time_limit", None)
     return SafetyFilter(FilterConfig(robot=robot, native="off", **settings))
 
 

@@ -210,7 +210,7 @@ REFERENCE = {
 
 @pytest.mark.parametrize("robot", ["scout_mini", "go1"])
 def test_assembly_equals_reference_on_recorded_ticks(robot):
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=None))
     builder, dt = filt.builder, filt.config.dt
     pose, command = np.zeros(3), Command.zero()
     compared = engaged_ticks = dropped_rows = 0

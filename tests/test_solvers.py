@@ -18,7 +18,7 @@ REFERENCE = "qpsolvers:quadprog" if "qpsolvers:quadprog" in available_solvers() 
 def recorded_problems(robot: str, ticks: int = 40) -> list[QPProblem]:
     """The filter's own QPs from a seeded closed-loop crowd run (copies, tick order)."""
     rng = np.random.default_rng(11)
-    filt = SafetyFilter(FilterConfig(robot=robot))
+    filt = SafetyFilter(FilterConfig(robot=robot, time_limit=None))
     start = rng.uniform([1.0, -2.0], [4.0, 2.0], (6, 2))
     velocity = rng.uniform(-0.6, 0.6, (6, 2))
     x, problems = 0.0, []

@@ -23,7 +23,7 @@ def test_vanished_person_is_held_at_the_constant_velocity_prediction_until_the_h
 
 
 def test_one_dropped_detection_does_not_pass_the_nominal():
-    filt = SafetyFilter(FilterConfig(robot="go1"))
+    filt = SafetyFilter(FilterConfig(robot="go1", time_limit=None))
     assert filt.config.track_hold == pytest.approx(filt.profile.t1 + filt.profile.t2)
     person = Person(1, (1.2, 0.0))
     for k in range(20):
@@ -37,7 +37,7 @@ def test_one_dropped_detection_does_not_pass_the_nominal():
 def test_track_hold_is_validated_and_can_be_switched_off():
     with pytest.raises(ConfigError):
         FilterConfig(robot="go1", track_hold=-1.0)
-    filt = SafetyFilter(FilterConfig(robot="go1", track_hold=0.0))
+    filt = SafetyFilter(FilterConfig(robot="go1", track_hold=0.0, time_limit=None))
     filt.step(Command(0.5), RobotState(), [Person(1, (1.2, 0.0))], t=0.0)
     assert filt.step(Command(0.5), RobotState(), [], t=0.05).status == "free"
 
