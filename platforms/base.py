@@ -8,6 +8,9 @@ thread, written once here, applies the safety rules every robot needs:
 - zero velocity is sent while :meth:`Platform.send` has not been called for longer than
   ``command_timeout`` [s] (the watchdog; reported as ``watchdog_tripped``);
 - zero velocity is sent while any fault that stops motion is active (stale feedback, e-stop, ...);
+- a fault the robot reports latches (see :class:`Fault`): zero velocity is sent after it has gone
+  until :meth:`Platform.clear_faults` acknowledges it, which refuses while a fault that stops
+  motion is still active (as IEC 60204-1 / ISO 13850 require of an e-stop reset);
 - an exception inside the thread is logged, recorded as a fault, the robot is commanded to stop
   and the error is re-raised to the caller by the next :meth:`Platform.send` or
   :meth:`Platform.close`;
@@ -24,6 +27,7 @@ import math
 import threading
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from types import TracebackType
 
@@ -34,6 +38,14 @@ logger = logging.getLogger(__name__)
 
 #: How long :meth:`Platform.close` waits for the sender thread to finish [s].
 JOIN_TIMEOUT = 2.0
+#: A measured speed is implausible beyond this multiple of the limits (largest magnitude per
+#: axis) ...
+IMPLAUSIBLE_FACTOR = 2.0
+#: ... or beyond this, whichever is larger [m/s, rad/s] (an axis limited to zero still measures
+#: noise).
+IMPLAUSIBLE_FLOOR = 0.5
+#: Code of the fault reported while latched faults await :meth:`Platform.clear_faults`.
+LATCHED = "fault_latched"
 
 
 @dataclass(frozen=True)
@@ -44,11 +56,16 @@ class Fault:
         code: stable identifier, e.g. ``"feedback_timeout"``, ``"estop"``, ``"sender_failed"``.
         message: human-readable explanation.
         stops_motion: True if zero velocity is sent while the fault lasts.
+        latches: True if a fault that stops motion keeps stopping it after it has gone, until
+            :meth:`Platform.clear_faults`. Faults the robot reports (e-stop, error bits, invalid
+            feedback) latch; timeouts and link errors, which say our information is stale rather
+            than that the robot reported a hazard, do not.
     """
 
     code: str
     message: str
     stops_motion: bool = True
+    latches: bool = True
 
 
 def _range(name: str, bounds: tuple[float, float]) -> tuple[float, float]:
@@ -102,6 +119,25 @@ class VelocityLimits:
             values.append(limited)
         return Command(*values), "; ".join(changes)
 
+    def implausible(self, velocity: tuple[float, float, float]) -> str:
+        """Why a measured (vx, vy, wz) [m/s, m/s, rad/s] cannot be believed, "" if it can.
+
+        Non-finite, or beyond :data:`IMPLAUSIBLE_FACTOR` times the limit's largest magnitude on
+        its axis (at least :data:`IMPLAUSIBLE_FLOOR`).
+        """
+        reasons = []
+        for name, value, (low, high), unit in zip(
+            ("vx", "vy", "wz"),
+            velocity,
+            (self.vx, self.vy, self.wz),
+            ("m/s", "m/s", "rad/s"),
+            strict=True,
+        ):
+            bound = max(IMPLAUSIBLE_FACTOR * max(-low, high), IMPLAUSIBLE_FLOOR)
+            if not abs(value) <= bound:  # also NaN
+                reasons.append(f"{name} {value} {unit} (plausible up to {bound:g})")
+        return ", ".join(reasons)
+
 
 @dataclass(frozen=True)
 class Feedback:
@@ -146,6 +182,9 @@ class PlatformState:
         clamp_report: what the clamping changed, "" if nothing.
         watchdog_tripped: True while zero is sent because :meth:`Platform.send` went quiet.
         bad_packets: packets or frames rejected so far.
+        latched: the latched faults (as first seen) that :meth:`Platform.clear_faults` must
+            acknowledge before the robot moves again; while any is, ``faults`` holds a
+            ``"fault_latched"`` fault.
     """
 
     connected: bool
@@ -161,6 +200,7 @@ class PlatformState:
     clamp_report: str
     watchdog_tripped: bool
     bad_packets: int = 0
+    latched: tuple[Fault, ...] = ()
     fault_codes: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -219,6 +259,9 @@ class Platform(ABC):
         self._stop_requested = threading.Event()
         self._thread: threading.Thread | None = None
         self._open_transport = False
+        # Latched faults by code, kept across reconnects: only clear_faults() clears them.
+        self._latched: dict[str, Fault] = {}
+        self._cleared_at = -math.inf
         self._reset_command_state()
 
     def _reset_command_state(self) -> None:
@@ -310,10 +353,45 @@ class Platform(ABC):
             self._latest_at = time.monotonic()
             self._clamp_report = ""
 
+    def clear_faults(self) -> bool:
+        """Acknowledge the latched faults (the reset after an e-stop or error has been released).
+
+        Refused while any fault that stops motion is still active: the latch stays and False is
+        returned (see :attr:`PlatformState.faults`). On success the latch is emptied and the
+        command is zeroed, so the robot moves again only with the next :meth:`send`, never by
+        the reset itself. Never raises.
+
+        Returns:
+            True if nothing is latched any more.
+        """
+        with self._lock:
+            active = [
+                f for f in self._active_faults(self._feedback(), time.monotonic()) if f.stops_motion
+            ]
+            if active:
+                logger.warning(
+                    "%s: clear_faults() refused: %s still active",
+                    type(self).__name__,
+                    ", ".join(f.code for f in active),
+                )
+                return False
+            if self._latched:
+                logger.warning(
+                    "%s: latched faults acknowledged: %s",
+                    type(self).__name__,
+                    ", ".join(self._latched),
+                )
+                self._latched.clear()
+                self._cleared_at = time.monotonic()
+                self._latest = Command.zero()
+                self._latest_at = time.monotonic()
+                self._clamp_report = ""
+            return True
+
     def state(self) -> PlatformState:
         """The latest feedback, the active faults and what is being sent."""
+        now = time.monotonic()  # before the feedback: see _faults
         feedback = self._feedback()
-        now = time.monotonic()
         faults = self._faults(feedback, now)
         with self._lock:
             return PlatformState(
@@ -330,6 +408,7 @@ class Platform(ABC):
                 clamp_report=self._clamp_report,
                 watchdog_tripped=self._watchdog_tripped,
                 bad_packets=feedback.bad_packets,
+                latched=tuple(self._latched.values()),
             )
 
     def close(self) -> None:
@@ -368,7 +447,47 @@ class Platform(ABC):
 
     # -- sender thread -------------------------------------------------------------------------
 
+    def _latch(self, faults: Iterable[Fault], seen_at: float | None = None) -> None:
+        """Latch every fault of ``faults`` that stops motion and latches (any thread).
+
+        Robots call it for each frame they decode, so a fault shorter than a send period latches
+        too; :meth:`_faults` calls it for the latest feedback. Faults of a feedback snapshot taken
+        after ``seen_at`` [s, monotonic] are ignored if :meth:`clear_faults` succeeded since
+        (it judged a newer snapshot).
+        """
+        with self._lock:
+            if seen_at is not None and seen_at < self._cleared_at:
+                return
+            for fault in faults:
+                if fault.stops_motion and fault.latches and fault.code not in self._latched:
+                    logger.warning(
+                        "%s: fault latched until clear_faults(): %s: %s",
+                        type(self).__name__,
+                        fault.code,
+                        fault.message,
+                    )
+                    self._latched[fault.code] = fault
+
     def _faults(self, feedback: Feedback, now: float) -> tuple[Fault, ...]:
+        """The active faults, latched ones latched, and a ``"fault_latched"`` fault while any is.
+
+        ``now`` [s, monotonic] must be taken before ``feedback``.
+        """
+        faults = self._active_faults(feedback, now)
+        self._latch(faults, now)
+        with self._lock:
+            latched = tuple(self._latched)
+        if latched:
+            faults += (
+                Fault(
+                    LATCHED,
+                    f"motion stays stopped until clear_faults() acknowledges: {', '.join(latched)}",
+                ),
+            )
+        return faults
+
+    def _active_faults(self, feedback: Feedback, now: float) -> tuple[Fault, ...]:
+        """The faults active now: the robot's, feedback timeout, link errors, sender failure."""
         faults = list(feedback.faults)
         age = _age(feedback, now)
         if self._open_transport and age > self.feedback_timeout:
@@ -376,6 +495,7 @@ class Platform(ABC):
                 Fault(
                     "feedback_timeout",
                     f"no feedback for {age:.3f} s (limit {self.feedback_timeout} s)",
+                    latches=False,
                 )
             )
         failing_since = self._link_failing_since
@@ -384,15 +504,18 @@ class Platform(ABC):
                 Fault(
                     "link_errors",
                     f"sending fails for {now - failing_since:.3f} s: {self._link_error!r}",
+                    latches=False,
                 )
             )
         error = self._sender_error
         if error is not None:
-            faults.append(Fault("sender_failed", f"sender thread failed: {error!r}"))
+            # Not latched: it lasts until the next connect() anyway.
+            faults.append(Fault("sender_failed", f"sender thread failed: {error!r}", latches=False))
         return tuple(faults)
 
     def _command_now(self, now: float) -> Command:
-        """The command to transmit now: latest, or zero (watchdog, faults)."""
+        """The command to transmit now: latest, or zero (watchdog, faults, latched faults)."""
+        stopping = any(f.stops_motion for f in self._faults(self._feedback(), now))
         with self._lock:
             latest, latest_at = self._latest, self._latest_at
             expired = latest_at is None or now - latest_at > self.command_timeout
@@ -405,10 +528,7 @@ class Platform(ABC):
                     self.command_timeout,
                 )
             self._watchdog_tripped = expired and moving
-        if expired:
-            return Command.zero()
-        stopping = [f for f in self._faults(self._feedback(), now) if f.stops_motion]
-        if stopping:
+        if expired or stopping:
             return Command.zero()
         return latest
 
@@ -478,4 +598,14 @@ def _age(feedback: Feedback, now: float) -> float:
     return math.inf if feedback.received_at is None else max(0.0, now - feedback.received_at)
 
 
-__all__ = ["JOIN_TIMEOUT", "Fault", "Feedback", "Platform", "PlatformState", "VelocityLimits"]
+__all__ = [
+    "IMPLAUSIBLE_FACTOR",
+    "IMPLAUSIBLE_FLOOR",
+    "JOIN_TIMEOUT",
+    "LATCHED",
+    "Fault",
+    "Feedback",
+    "Platform",
+    "PlatformState",
+    "VelocityLimits",
+]

@@ -6,6 +6,11 @@ force stand, by default; or 0) with zero velocity when it is zero. It reads ever
 robot answers with (CRC checked, encrypted as the robot sends it) for the measured velocity,
 odometry, mode and battery.
 
+A CRC-valid HighState is still judged before it is used: non-finite or implausible velocities
+(see :meth:`VelocityLimits.implausible`), a non-finite position or attitude, a mode outside 0-11
+or a levelFlag other than 0xEE/0x00 is a fault that stops motion; the packet's values are not
+reported, and the fault latches until :meth:`Go1.clear_faults` (see :mod:`platforms.base`).
+
 Two backends produce the same packets:
 
 - ``backend="udp"`` (default): this library's codec (:mod:`platforms.go1_protocol`) on a socket.
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import math
 import socket
 import threading
 import time
@@ -32,8 +38,9 @@ from safety_filter.exceptions import (
 )
 from safety_filter.types import Command
 
-from .base import Feedback, Platform, VelocityLimits
+from .base import Fault, Feedback, Platform, VelocityLimits
 from .go1_protocol import (
+    ACCEPTED_LEVEL_FLAGS,
     GAIT_LIMITS,
     GAIT_NAMES,
     GAIT_TROT,
@@ -144,6 +151,7 @@ class Go1(Platform):
         self._feedback_lock = threading.Lock()
         self._latest_state: HighState | None = None
         self._received_at: float | None = None
+        self._state_faults: tuple[Fault, ...] = ()
         self._bad_packets = 0
 
     # -- Platform hooks ------------------------------------------------------------------------
@@ -155,6 +163,7 @@ class Go1(Platform):
             link = _UdpLink(self.host, self.port, self.local_host, self.local_port, self.level_flag)
         with self._feedback_lock:
             self._latest_state, self._received_at, self._bad_packets = None, None, 0
+            self._state_faults = ()
         self._link = link
         deadline = time.monotonic() + self.connect_timeout
         try:
@@ -173,6 +182,13 @@ class Go1(Platform):
             raise
         link.close()
         self._link = None
+        with self._feedback_lock:
+            faults = self._state_faults
+        if faults:
+            raise PlatformError(
+                f"Go1: no usable HighState from {self.host}:{self.port} within "
+                f"{self.connect_timeout} s: {'; '.join(f.message for f in faults)}"
+            )
         raise PlatformError(
             f"Go1: no HighState from {self.host}:{self.port} within {self.connect_timeout} s "
             f"(robot on, in high-level mode, and this computer on its network?)"
@@ -181,11 +197,15 @@ class Go1(Platform):
     def _transmit(self, command: Command) -> None:
         """Read every HighState waiting, then send one HighCmd for ``command``."""
         for state, bad in self._link.receive():
+            faults = () if state is None else self._judge(state)
             with self._feedback_lock:
                 if state is None:
                     self._bad_packets += bad
-                else:
+                    continue
+                self._state_faults = faults
+                if not faults:
                     self._latest_state, self._received_at = state, time.monotonic()
+            self._latch(faults)
         if (
             abs(command.vx) < STAND_BELOW[0]
             and abs(command.vy) < STAND_BELOW[0]
@@ -195,16 +215,43 @@ class Go1(Platform):
         else:
             self._link.send(MODE_WALK, self.gait_type, command.vx, command.vy, command.wz)
 
+    def _judge(self, state: HighState) -> tuple[Fault, ...]:
+        """The faults a CRC-valid HighState reports (each stops motion and latches); () if it
+        can be used."""
+        faults = []
+        if state.level_flag not in ACCEPTED_LEVEL_FLAGS:
+            faults.append(
+                Fault("invalid_level_flag", f"HighState levelFlag {state.level_flag:#04x}")
+            )
+        if state.mode not in MODE_NAMES:
+            faults.append(Fault("invalid_mode", f"HighState mode {state.mode} (valid 0-11)"))
+        velocity = (state.velocity[0], state.velocity[1], state.yaw_speed)
+        reason = self.limits.implausible(velocity)
+        if reason:
+            faults.append(Fault("implausible_speed", f"HighState reports {reason}"))
+        pose = (*state.position, *state.rpy)
+        if not all(math.isfinite(v) for v in (*pose, state.velocity[2])):
+            faults.append(
+                Fault(
+                    "invalid_state",
+                    f"HighState position {state.position}, rpy {state.rpy}, velocity "
+                    f"{state.velocity}: not all finite",
+                )
+            )
+        return tuple(faults)
+
     def _feedback(self) -> Feedback:
         with self._feedback_lock:
             state, received_at, bad = self._latest_state, self._received_at, self._bad_packets
+            faults = self._state_faults
         if state is None:
-            return Feedback(mode="no feedback", bad_packets=bad)
+            return Feedback(mode="no feedback", faults=faults, bad_packets=bad)
         return Feedback(
             velocity=(state.velocity[0], state.velocity[1], state.yaw_speed),
             odometry=(state.position[0], state.position[1], state.rpy[2]),
             mode=MODE_NAMES.get(state.mode, f"mode {state.mode}"),
             battery_percent=float(state.battery_soc),
+            faults=faults,
             received_at=received_at,
             bad_packets=bad,
         )
@@ -219,7 +266,7 @@ class Go1(Platform):
 
     @property
     def high_state(self) -> HighState | None:
-        """The latest valid HighState, every field (None before any)."""
+        """The latest usable HighState (CRC-valid, no fault), every field (None before any)."""
         with self._feedback_lock:
             return self._latest_state
 

@@ -11,6 +11,7 @@ no command watchdog of its own: it keeps the last command until told otherwise.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 import socket
@@ -75,6 +76,7 @@ class SimulatedGo1(SimulatedRobot):
         self._velocity = (0.0, 0.0, 0.0)
         self._last: HighCmd | None = None
         self._silent = False
+        self._overrides: dict[str, object] = {}
         self.crc_errors = 0
         self.malformed = 0
         self.packets_received = 0
@@ -134,6 +136,16 @@ class SimulatedGo1(SimulatedRobot):
     @silent.setter
     def silent(self, value: bool) -> None:
         self._silent = bool(value)
+
+    def set_state_fields(self, **fields: object) -> None:
+        """Report these HighState fields in every reply instead of the simulated ones (a faulty
+        robot: e.g. ``velocity=(math.nan, 0.0, 0.0)``, ``mode=200``, ``level_flag=0x55``); no
+        arguments restores them. The CRC stays valid."""
+        unknown = set(fields) - {f.name for f in dataclasses.fields(HighState)}
+        if unknown:
+            raise InvalidInputError("fields", f"not HighState fields: {sorted(unknown)}")
+        with self._lock:
+            self._overrides = dict(fields)
 
     # -- server --------------------------------------------------------------------------------
 
@@ -199,20 +211,20 @@ class SimulatedGo1(SimulatedRobot):
             x, y, yaw = self._pose
             vx, vy, wz = self._velocity
             command = self._last
-        return pack_high_state(
-            HighState(
-                quaternion=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)),
-                gyroscope=(0.0, 0.0, wz),
-                accelerometer=(0.0, 0.0, 9.81),
-                rpy=(0.0, 0.0, math.remainder(yaw, math.tau)),
-                battery_soc=self._battery,
-                mode=command.mode if command else 0,
-                gait_type=command.gait_type if command and command.gait_type in GAIT_NAMES else 0,
-                position=(x, y, 0.0),
-                velocity=(vx, vy, 0.0),
-                yaw_speed=wz,
-            )
+            overrides = self._overrides
+        state = HighState(
+            quaternion=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)),
+            gyroscope=(0.0, 0.0, wz),
+            accelerometer=(0.0, 0.0, 9.81),
+            rpy=(0.0, 0.0, math.remainder(yaw, math.tau)),
+            battery_soc=self._battery,
+            mode=command.mode if command else 0,
+            gait_type=command.gait_type if command and command.gait_type in GAIT_NAMES else 0,
+            position=(x, y, 0.0),
+            velocity=(vx, vy, 0.0),
+            yaw_speed=wz,
         )
+        return pack_high_state(dataclasses.replace(state, **overrides))
 
 
 __all__ = ["SimulatedGo1"]

@@ -6,11 +6,15 @@ with a :class:`PlatformError` saying what the base reported. The sender thread t
 (linear and angular speed) every 20 ms. A :class:`can.Notifier` parses 0x211, 0x221 and 0x311.
 
 Faults that stop motion (0x111 with zero speeds is sent while they last): e-stop, vehicle
-exception, any error bit, the RC transmitter or any mode other than CAN, stale status or motion
-feedback, V1 frames. CAN error frames are counted and reported without stopping (the base stops
-by itself when our frames do not reach it for 500 ms). Control lost to standby or the RC
-transmitter is not re-selected behind the operator's back: reconnect to take it again. A base
-that speaks V1 (0x151) is refused.
+exception, an unknown vehicle state (3-255), any error bit, the RC transmitter or any mode other
+than CAN (unknown modes 4-255 included), a 0x221 reporting an implausible speed (see
+:meth:`VelocityLimits.implausible`; the frame is not used), stale status or motion feedback, V1
+frames. All but the stale ones latch, from the first frame that shows them: the base stays
+commanded to stop after they have gone until :meth:`ScoutMini.clear_faults`. CAN error frames are
+counted and reported without stopping (the base stops by itself when our frames do not reach it
+for 500 ms). Control lost to standby or the RC transmitter is not re-selected behind the
+operator's back: reconnect, then clear the latch, to take it again. A base that speaks V1 (0x151)
+is refused.
 
 The codec and the simulated base are re-exported here: ``encode_motion``, ``decode_status``,
 ``ScoutStatus``, ``SimulatedScoutMini`` and friends.
@@ -22,6 +26,7 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 from safety_filter.exceptions import InvalidInputError, PlatformError, ProtocolError
@@ -42,6 +47,7 @@ from .scout_mini_protocol import (
     V1_IDS,
     VEHICLE_ESTOP,
     VEHICLE_EXCEPTION,
+    VEHICLE_STATE_NAMES,
     MotorSpeed,
     ScoutStatus,
     decode_control_mode,
@@ -120,7 +126,7 @@ class ScoutMini(Platform):
         self.bus_options = dict(bus_options or {})
         self._bus = None
         self._notifier = None
-        self._reader = _FeedbackReader()
+        self._reader = _FeedbackReader(self.limits, self._latch)
 
     # -- Platform hooks ------------------------------------------------------------------------
 
@@ -134,7 +140,7 @@ class ScoutMini(Platform):
             raise PlatformError(
                 f"Scout Mini: cannot open CAN {self.interface}:{self.channel}: {err}"
             ) from err
-        self._reader = _FeedbackReader()
+        self._reader = _FeedbackReader(self.limits, self._latch)
         self._bus = bus
         self._notifier = can.Notifier(bus, [self._reader], timeout=0.02)
         try:
@@ -190,28 +196,17 @@ class ScoutMini(Platform):
     def _feedback(self) -> Feedback:
         reader = self._reader.snapshot()
         now = time.monotonic()
-        faults = []
         status = reader.status
-        if status is not None:
-            if status.vehicle_state == VEHICLE_ESTOP:
-                faults.append(Fault("estop", "the emergency stop is active"))
-            elif status.vehicle_state == VEHICLE_EXCEPTION:
-                faults.append(Fault("vehicle_exception", "the base reports an exception state"))
-            if status.error_code:
-                faults.append(
-                    Fault(
-                        "error_bits",
-                        f"error code {status.error_code:#06x}: {', '.join(status.errors)}",
-                    )
-                )
-            if status.control_mode == CONTROL_RC:
-                faults.append(Fault("rc_override", "the RC transmitter has taken control"))
-            elif status.control_mode != CONTROL_CAN:
-                name = CONTROL_MODE_NAMES.get(status.control_mode, str(status.control_mode))
-                faults.append(Fault("control_mode", f"the base is in {name!r} mode, not CAN"))
+        faults = [] if status is None else list(status_faults(status))
+        if reader.motion_fault is not None:
+            faults.append(reader.motion_fault)
         if self.connected and now - reader.status_at > self.status_timeout:
             faults.append(
-                Fault("status_timeout", f"no 0x211 status for {now - reader.status_at:.3f} s")
+                Fault(
+                    "status_timeout",
+                    f"no 0x211 status for {now - reader.status_at:.3f} s",
+                    latches=False,
+                )
             )
         if reader.v1_frames:
             faults.append(Fault("protocol_v1", "V1 frames (0x151) on the bus"))
@@ -255,6 +250,33 @@ class ScoutMini(Platform):
         return self._reader.snapshot().status
 
 
+def status_faults(status: ScoutStatus) -> tuple[Fault, ...]:
+    """The faults a 0x211 system status reports (each stops motion and latches)."""
+    faults = []
+    if status.vehicle_state == VEHICLE_ESTOP:
+        faults.append(Fault("estop", "the emergency stop is active"))
+    elif status.vehicle_state == VEHICLE_EXCEPTION:
+        faults.append(Fault("vehicle_exception", "the base reports an exception state"))
+    elif status.vehicle_state not in VEHICLE_STATE_NAMES:
+        faults.append(
+            Fault("vehicle_state", f"the base reports unknown vehicle state {status.vehicle_state}")
+        )
+    if status.error_code:
+        faults.append(
+            Fault("error_bits", f"error code {status.error_code:#06x}: {', '.join(status.errors)}")
+        )
+    if status.control_mode == CONTROL_RC:
+        faults.append(Fault("rc_override", "the RC transmitter has taken control"))
+    elif status.control_mode not in CONTROL_MODE_NAMES:
+        faults.append(
+            Fault("control_mode", f"the base reports unknown control mode {status.control_mode}")
+        )
+    elif status.control_mode != CONTROL_CAN:
+        name = CONTROL_MODE_NAMES[status.control_mode]
+        faults.append(Fault("control_mode", f"the base is in {name!r} mode, not CAN"))
+    return tuple(faults)
+
+
 class _ReaderState:
     """A copy of what :class:`_FeedbackReader` has seen."""
 
@@ -263,6 +285,7 @@ class _ReaderState:
         self.status_at = -math.inf
         self.velocity = (0.0, 0.0)
         self.motion_at = -math.inf
+        self.motion_fault: Fault | None = None
         self.odometry = (0.0, 0.0, 0.0)
         self.wheels: tuple[float, float] | None = None
         self.v1_frames = 0
@@ -276,12 +299,16 @@ class _FeedbackReader:
     """A python-can listener (called from the Notifier's thread) decoding the base's feedback.
 
     The pose in ``odometry`` is dead reckoning of 0x221 (linear, angular) from the moment the
-    bus was opened [m, m, rad].
+    bus was opened [m, m, rad]. A 0x221 with an implausible speed for ``limits`` is not used: it
+    is recorded as ``motion_fault`` (cleared by the next plausible one). ``on_faults`` is called
+    with the faults of every status or motion frame that reports any, outside the reader's lock.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, limits: VelocityLimits, on_faults: Callable[[tuple[Fault, ...]], None]):
         self._lock = threading.Lock()
         self._state = _ReaderState()
+        self._limits = limits
+        self._on_faults = on_faults
 
     def snapshot(self) -> _ReaderState:
         copy = _ReaderState()
@@ -291,6 +318,7 @@ class _FeedbackReader:
 
     def __call__(self, message) -> None:
         now = time.monotonic()
+        faults: tuple[Fault, ...] = ()
         with self._lock:
             state = self._state
             if message.is_error_frame:
@@ -300,17 +328,29 @@ class _FeedbackReader:
             if message.is_extended_id:
                 return
             try:
-                self._decode(state, message.arbitration_id, bytes(message.data), now)
+                faults = self._decode(state, message.arbitration_id, bytes(message.data), now)
             except ProtocolError as err:
                 state.bad_frames += 1
                 logger.debug("Scout Mini: rejected frame %#05x: %s", message.arbitration_id, err)
+        if faults:
+            self._on_faults(faults)
 
-    @staticmethod
-    def _decode(state: _ReaderState, arbitration_id: int, data: bytes, now: float) -> None:
+    def _decode(
+        self, state: _ReaderState, arbitration_id: int, data: bytes, now: float
+    ) -> tuple[Fault, ...]:
+        """Update ``state`` with one frame; return the faults it reports."""
         if arbitration_id == SYSTEM_STATUS_ID:
             state.status, state.status_at = decode_status(data), now
-        elif arbitration_id == MOTION_FEEDBACK_ID:
+            return status_faults(state.status)
+        if arbitration_id == MOTION_FEEDBACK_ID:
             linear, angular = decode_motion(data)
+            reason = self._limits.implausible((linear, 0.0, angular))
+            if reason:
+                state.motion_fault = Fault(
+                    "implausible_speed", f"0x221 motion feedback reports {reason}"
+                )
+                return (state.motion_fault,)
+            state.motion_fault = None
             dt = now - state.motion_at
             if 0.0 < dt <= _MAX_ODOMETRY_STEP:
                 x, y, yaw = state.odometry
@@ -325,6 +365,7 @@ class _FeedbackReader:
             state.wheels = decode_odometry(data)
         elif arbitration_id in V1_IDS:
             state.v1_frames += 1
+        return ()
 
     def on_error(self, error: Exception) -> None:
         """Called by the Notifier when reading the bus failed: recorded as a fault."""
@@ -351,4 +392,5 @@ __all__ = [
     "encode_motor_speed",
     "encode_odometry",
     "encode_status",
+    "status_faults",
 ]

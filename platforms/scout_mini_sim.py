@@ -5,9 +5,9 @@ by itself when no 0x111 arrives for 500 ms; it publishes 0x211 (status) every 10
 (motion feedback) and 0x311 (wheel odometry) every 20 ms from its integrated motion. It moves at
 the commanded speeds (clamped to the hardware limits) with no lag, as a unicycle.
 
-Faults can be injected: an e-stop (the base stops and reports it), error bits (reported; the base
-keeps obeying, so a test sees what the client sends), the RC transmitter taking over, and V1
-firmware (only 0x151 frames are sent, V2 frames are ignored).
+Faults can be injected: an e-stop or any other vehicle state (the base stops and reports it),
+error bits (reported; the base keeps obeying, so a test sees what the client sends), the RC
+transmitter taking over, and V1 firmware (only 0x151 frames are sent, V2 frames are ignored).
 """
 
 from __future__ import annotations
@@ -123,8 +123,12 @@ class SimulatedScoutMini(SimulatedRobot):
 
     def set_estop(self, active: bool = True) -> None:
         """Press (or release) the emergency stop: the base stops and reports state 1."""
+        self.set_vehicle_state(VEHICLE_ESTOP if active else VEHICLE_NORMAL)
+
+    def set_vehicle_state(self, state: int) -> None:
+        """Report 0x211 vehicle state ``state`` (0-255; 0 normal); the base moves only in 0."""
         with self._lock:
-            self._vehicle_state = VEHICLE_ESTOP if active else VEHICLE_NORMAL
+            self._vehicle_state = int(state)
 
     def set_error(self, code: int) -> None:
         """Report the 0x211 error-code bits ``code`` (0 clears)."""
