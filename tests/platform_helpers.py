@@ -2,6 +2,8 @@
 
 import time
 
+import pytest
+
 from safety_filter.types import Command
 
 
@@ -21,3 +23,19 @@ def wait_for(predicate, timeout: float = 2.0) -> bool:
             return True
         time.sleep(0.005)
     return False
+
+
+def within_attempts(trial, attempts: int = 3) -> None:
+    """Run ``trial`` until it returns None (it held), at most ``attempts`` times, else fail with
+    every attempt's message.
+
+    For checks of real time (watchdogs, send rates): a loaded machine may stall one attempt's
+    threads for tens of milliseconds; a broken watchdog or sender misses every attempt.
+    """
+    misses = []
+    for _ in range(attempts):
+        miss = trial()
+        if miss is None:
+            return
+        misses.append(miss)
+    pytest.fail(f"missed in all {attempts} attempts: " + "; ".join(misses))

@@ -110,6 +110,67 @@ def test_robot_that_stops_answering_is_a_fault_and_stops_motion():
         assert_stopped(sim)
 
 
+def stood_while_sending(sim: SimulatedGo1, dog: Go1, command: Command, seconds: float) -> bool:
+    """Send ``command`` for ``seconds`` [s]; True if the robot stood all along."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        dog.send(command)
+        last = sim.last_command
+        if last.mode != 1 or last.velocity != (0.0, 0.0) or sim.velocity != (0.0, 0.0, 0.0):
+            return False
+        time.sleep(0.01)
+    return True
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize(
+    ("fields", "code", "text"),
+    [
+        ({"velocity": (NAN, 0.0, 0.0)}, "implausible_speed", "vx nan"),
+        ({"velocity": (0.0, -INF, 0.0)}, "implausible_speed", "vy -inf"),
+        ({"yaw_speed": NAN}, "implausible_speed", "wz nan"),
+        ({"velocity": (40.0, 0.0, 0.0)}, "implausible_speed", "vx 40.0"),
+        ({"velocity": (0.0, 0.0, INF)}, "invalid_state", "not all finite"),
+        ({"position": (NAN, 0.0, 0.0)}, "invalid_state", "not all finite"),
+        ({"rpy": (0.0, 0.0, INF)}, "invalid_state", "not all finite"),
+        ({"mode": 12}, "invalid_mode", "mode 12"),
+        ({"mode": 255}, "invalid_mode", "mode 255"),
+        ({"level_flag": 0xFF}, "invalid_level_flag", "0xff"),
+    ],
+)
+def test_crc_valid_but_invalid_state_stops_motion_and_latches(fields, code, text):
+    with SimulatedGo1() as sim, client(sim) as dog:
+        drive(dog, Command(0.4, 0.0, 0.2), 0.1)
+        assert sim.velocity == pytest.approx((0.4, 0.0, 0.2))
+        sim.set_state_fields(**fields)
+        assert wait_for(lambda: code in dog.state().fault_codes)
+        fault = next(f for f in dog.state().faults if f.code == code)
+        assert text in fault.message and fault.stops_motion
+        drive(dog, Command(0.4, 0.0, 0.2), 0.05)
+        assert_stopped(sim)
+        state = dog.state()  # the bad packet's values are not reported
+        assert all(math.isfinite(v) for v in (*state.velocity, *state.odometry))
+        assert state.mode in ("walk", "force_stand") and dog.high_state.level_flag == 0xEE
+        assert not dog.clear_faults()  # refused while the robot still sends it
+        sim.set_state_fields()  # the robot is sane again: nothing moves until acknowledged
+        assert wait_for(lambda: code not in dog.state().fault_codes)
+        assert stood_while_sending(sim, dog, Command(0.4, 0.0, 0.2), 0.25)
+        assert [f.code for f in dog.state().latched] == [code]
+        assert dog.clear_faults()
+        drive(dog, Command(0.4, 0.0, 0.2), 0.1)
+        assert sim.velocity == pytest.approx((0.4, 0.0, 0.2))
+    assert_stopped(sim)
+
+
+def test_connect_names_the_fault_of_an_unusable_robot():
+    with SimulatedGo1() as sim:
+        sim.set_state_fields(mode=200)
+        with pytest.raises(PlatformError, match=r"no usable HighState.*mode 200"):
+            client(sim, connect_timeout=0.2).connect()
+
+
 def test_bad_crcs_are_counted_on_both_sides():
     with SimulatedGo1(corrupt_fraction=0.5, seed=3) as sim:
         raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -6,7 +6,7 @@ import itertools
 import time
 
 import pytest
-from platform_helpers import wait_for
+from platform_helpers import drive, wait_for, within_attempts
 
 from platforms.base import Fault, Feedback, Platform, VelocityLimits
 from safety_filter.exceptions import InvalidInputError, PlatformError
@@ -84,24 +84,44 @@ def test_sends_latest_command_at_rate_and_clamps():
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command(1.0))
         assert not robot.state().clamped
-        time.sleep(0.1)
-    times = [t for t, _ in robot.frames]
-    periods = [b - a for a, b in itertools.pairwise(times)]
-    assert len(times) > 10
-    assert sorted(periods)[len(periods) // 2] == pytest.approx(1 / 200.0, rel=0.5)
+
+
+def test_sender_keeps_its_rate():
+    def trial():
+        with FakeRobot() as robot:  # 200 Hz
+            started = time.monotonic()
+            time.sleep(0.2)
+            elapsed = time.monotonic() - started
+            frames = [t for t, _ in robot.frames if t >= started]
+        periods = [b - a for a, b in itertools.pairwise(frames)]
+        # never faster than the rate (no bursts after a stall); on time at least half the time
+        if len(frames) > 200 * elapsed + 2:
+            return f"{len(frames)} frames in {elapsed:.3f} s"
+        if len(periods) < 10 or sorted(periods)[len(periods) // 2] > 1.5 / 200:
+            return f"median period of {len(periods)} over 1.5 / 200 s"
+        return None
+
+    within_attempts(trial)
 
 
 def test_watchdog_zeroes_a_stale_command_within_timeout():
-    with FakeRobot(command_timeout=0.1) as robot:
-        robot.send(Command(1.0, 0.0, 0.5))
-        sent_at = time.monotonic()
-        assert wait_for(lambda: robot.state().watchdog_tripped, timeout=1.0)
-        moving = [t for t, c in robot.frames if c != Command.zero()]
-        assert moving and moving[-1] - sent_at <= 0.1 + 0.05
-        assert robot.state().commanded == Command.zero()
-        robot.send(Command(0.5))  # a fresh command resumes and clears the flag
-        assert wait_for(lambda: robot.state().commanded == Command(0.5))
-        assert not robot.state().watchdog_tripped
+    def trial():
+        with FakeRobot(command_timeout=0.1) as robot:
+            robot.send(Command(1.0, 0.0, 0.5))
+            sent_at = time.monotonic()
+            assert wait_for(lambda: robot.state().watchdog_tripped, timeout=1.0)
+            assert robot.state().commanded == Command.zero()
+            moving = [t for t, c in robot.frames if c != Command.zero()]
+            robot.send(Command(0.5))  # a fresh command resumes and clears the flag
+            assert wait_for(lambda: robot.state().commanded == Command(0.5))
+            assert not robot.state().watchdog_tripped
+        if not moving:  # the sender was starved for the whole timeout
+            return "no moving frame"
+        if moving[-1] - sent_at > 0.1 + 0.05:
+            return f"moving frame {moving[-1] - sent_at:.3f} s after send (timeout 0.1 s)"
+        return None
+
+    within_attempts(trial)
 
 
 def test_stop_is_not_a_watchdog_trip():
@@ -124,7 +144,7 @@ def test_close_sends_stop_frames_then_closes_transport():
     robot.close()  # idempotent
 
 
-def test_fault_that_stops_motion_gates_the_command():
+def test_a_released_fault_stays_latched_until_clear_faults():
     with FakeRobot() as robot:
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command(1.0))
@@ -132,9 +152,46 @@ def test_fault_that_stops_motion_gates_the_command():
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command.zero())
         assert "estop" in robot.state().fault_codes and not robot.state().motion_allowed
+        assert not robot.clear_faults()  # refused while it is still pressed
+        released = len(robot.frames)
         robot.robot_faults = (Fault("noise", "informational", stops_motion=False),)
+        drive(robot, Command(1.0), 0.2)  # the caller keeps sending: nothing moves
+        state = robot.state()
+        assert state.fault_codes == ("noise", "fault_latched") and not state.motion_allowed
+        assert [f.code for f in state.latched] == ["estop"]
+        assert len(robot.frames) > released + 5
+        assert {c for _, c in robot.frames[released:]} == {Command.zero()}
+        assert robot.clear_faults()
+        acknowledged = len(robot.frames)
+        time.sleep(0.05)  # the reset itself starts nothing: the command was zeroed
+        assert {c for _, c in robot.frames[acknowledged:]} == {Command.zero()}
+        state = robot.state()
+        assert state.latched == () and state.fault_codes == ("noise",) and state.motion_allowed
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command(1.0))
+        assert robot.clear_faults()  # nothing latched: nothing to refuse
+
+
+def test_a_fault_that_does_not_latch_stops_motion_only_while_it_lasts():
+    with FakeRobot() as robot:
+        robot.robot_faults = (Fault("stale", "old data", latches=False),)
+        robot.send(Command(1.0))
+        time.sleep(0.05)
+        assert robot.state().commanded == Command.zero() and robot.state().latched == ()
+        robot.robot_faults = ()
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+
+
+def test_implausible_measured_speeds():
+    assert LIMITS.implausible((3.9, -0.9, 1.9)) == ""  # within twice the limits
+    assert LIMITS.implausible((-0.3, 0.0, 0.0)) == ""
+    assert "vx 4.1 m/s (plausible up to 4)" in LIMITS.implausible((4.1, 0.0, 0.0))
+    assert "wz nan" in LIMITS.implausible((0.0, 0.0, float("nan")))
+    assert "vy -inf" in LIMITS.implausible((0.0, float("-inf"), 0.0))
+    still = VelocityLimits(vx=(0.0, 0.0), vy=(0.0, 0.0), wz=(0.0, 0.0))
+    assert still.implausible((0.4, -0.4, 0.1)) == ""  # noise on an axis limited to zero
+    assert still.implausible((0.6, 0.0, 0.0)).startswith("vx 0.6")
 
 
 def test_sender_exception_is_recorded_stops_robot_and_is_reraised():

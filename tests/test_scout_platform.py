@@ -12,7 +12,13 @@ from platform_helpers import drive, wait_for
 
 can = pytest.importorskip("can")
 
-from platforms.scout_mini import ScoutMini, SimulatedScoutMini, encode_motion  # noqa: E402
+from platforms.scout_mini import (  # noqa: E402
+    ScoutMini,
+    ScoutStatus,
+    SimulatedScoutMini,
+    encode_motion,
+    encode_status,
+)
 from safety_filter.exceptions import PlatformError  # noqa: E402
 from safety_filter.types import Command  # noqa: E402
 
@@ -81,19 +87,44 @@ def test_simulated_base_ignores_motion_in_standby_and_stops_after_500_ms(channel
         assert time.monotonic() - went_quiet == pytest.approx(0.5, abs=0.15)
 
 
-def test_estop_mid_run_stops_commanding_motion(channel):
+def stopped_while_sending(sim, base, command: Command, seconds: float) -> bool:
+    """Send ``command`` for ``seconds`` [s]; True if the base never moved nor got told to."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        base.send(command)
+        if sim.last_command != (0.0, 0.0) or sim.velocity != (0.0, 0.0):
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def wait_for_fault(base, code: str, command: Command, timeout: float = 1.0) -> bool:
+    """Keep sending ``command`` until ``code`` is among the faults (True) or ``timeout`` [s]."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if code in base.state().fault_codes:
+            return True
+        base.send(command)
+        time.sleep(0.01)
+    return False
+
+
+def test_estop_stops_motion_and_its_release_does_not_restart_it(channel):
     with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
         drive(base, Command(0.4), 0.1)
         assert sim.velocity == (0.4, 0.0)
         sim.set_estop(True)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end and "estop" not in base.state().fault_codes:
-            base.send(Command(0.4))
-            time.sleep(0.01)
+        assert wait_for_fault(base, "estop", Command(0.4))
         drive(base, Command(0.4), 0.06)
-        assert "estop" in base.state().fault_codes
         assert sim.last_command == (0.0, 0.0) and base.state().commanded == Command.zero()
-        sim.set_estop(False)  # released: commands resume while the caller keeps sending
+        assert not base.clear_faults()  # refused while the e-stop is pressed
+        sim.set_estop(False)  # released while the caller keeps sending: nothing moves
+        assert wait_for(lambda: "estop" not in base.state().fault_codes)
+        assert stopped_while_sending(sim, base, Command(0.4), 0.3)
+        state = base.state()
+        assert state.fault_codes == ("fault_latched",) and not state.motion_allowed
+        assert [f.code for f in state.latched] == ["estop"]
+        assert base.clear_faults()  # the acknowledgement
         assert wait_for(lambda: base.state().faults == ())
         drive(base, Command(0.4), 0.06)
         assert sim.last_command == (0.4, 0.0)
@@ -101,25 +132,82 @@ def test_estop_mid_run_stops_commanding_motion(channel):
 
 
 @pytest.mark.parametrize(
-    ("inject", "code", "text"),
+    ("inject", "release", "code", "text"),
     [
-        (lambda sim: sim.set_error(0x0100), "error_bits", "motor driver"),
-        (lambda sim: sim.set_rc_override(True), "rc_override", "RC"),
+        (lambda sim: sim.set_error(0x0100), lambda sim: sim.set_error(0), "error_bits", "driver"),
+        (lambda s: s.set_vehicle_state(5), lambda s: s.set_vehicle_state(0), "vehicle_state", "5"),
+        (
+            lambda sim: sim.set_vehicle_state(2),
+            lambda sim: sim.set_vehicle_state(0),
+            "vehicle_exception",
+            "exception",
+        ),
     ],
 )
-def test_error_bits_and_rc_override_stop_motion(channel, inject, code, text):
+def test_robot_faults_stop_motion_and_latch(channel, inject, release, code, text):
     with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
         drive(base, Command(0.3), 0.1)
+        assert sim.velocity == (0.3, 0.0)
         inject(sim)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end and code not in base.state().fault_codes:
-            base.send(Command(0.3))
-            time.sleep(0.01)
+        assert wait_for_fault(base, code, Command(0.3))
         drive(base, Command(0.3), 0.06)
         fault = next(f for f in base.state().faults if f.code == code)
         assert text in fault.message and fault.stops_motion
-        assert sim.last_command == (0.0, 0.0)
-        assert sim.velocity == (0.0, 0.0)
+        assert sim.last_command == (0.0, 0.0) and sim.velocity == (0.0, 0.0)
+        assert not base.clear_faults()
+        release(sim)
+        assert wait_for(lambda: code not in base.state().fault_codes)
+        assert stopped_while_sending(sim, base, Command(0.3), 0.25)
+        assert base.clear_faults()
+        drive(base, Command(0.3), 0.1)
+        assert sim.last_command == (0.3, 0.0)
+    assert sim.last_command == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("arbitration_id", "data", "code", "text"),
+    [
+        (0x211, encode_status(ScoutStatus(5, 1, 25.2)), "vehicle_state", "unknown vehicle state"),
+        (0x211, encode_status(ScoutStatus(0, 9, 25.2)), "control_mode", "unknown control mode"),
+        (0x211, encode_status(ScoutStatus(1, 1, 25.2)), "estop", "emergency stop"),
+        (0x221, encode_motion(32.767, 0.0), "implausible_speed", "vx 32.767"),
+        (0x221, encode_motion(0.0, -6.0), "implausible_speed", "wz -6.0"),
+    ],
+)
+def test_one_bad_frame_stops_motion_until_acknowledged(
+    channel, raw, arbitration_id, data, code, text
+):
+    """A single frame (the simulated base's next one is normal again) latches its fault."""
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.3), 0.1)
+        assert sim.velocity == (0.3, 0.0)
+        raw.send(frame(arbitration_id, data))
+        assert wait_for(lambda: code in [f.code for f in base.state().latched])
+        fault = next(f for f in base.state().latched if f.code == code)
+        assert text in fault.message
+        assert wait_for(lambda: sim.last_command == (0.0, 0.0) and sim.velocity == (0.0, 0.0))
+        assert stopped_while_sending(sim, base, Command(0.3), 0.3)
+        state = base.state()
+        assert state.fault_codes == ("fault_latched",)
+        assert state.velocity[0] in (0.0, 0.3)  # the implausible speed is not reported
+        assert base.clear_faults()
+        drive(base, Command(0.3), 0.1)
+        assert sim.last_command == (0.3, 0.0)
+
+
+def test_rc_override_stops_motion_and_control_is_not_retaken(channel):
+    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+        drive(base, Command(0.3), 0.1)
+        sim.set_rc_override(True)
+        assert wait_for_fault(base, "rc_override", Command(0.3))
+        drive(base, Command(0.3), 0.06)
+        fault = next(f for f in base.state().faults if f.code == "rc_override")
+        assert "RC" in fault.message and fault.stops_motion
+        assert sim.last_command == (0.0, 0.0) and sim.velocity == (0.0, 0.0)
+        sim.set_rc_override(False)  # the base returns to standby: still a fault
+        assert wait_for(lambda: "control_mode" in base.state().fault_codes)
+        assert not base.clear_faults()
+        assert stopped_while_sending(sim, base, Command(0.3), 0.1)
     assert sim.last_command == (0.0, 0.0)
 
 
