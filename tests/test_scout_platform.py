@@ -182,11 +182,13 @@ def test_one_bad_frame_stops_motion_until_acknowledged(
         drive(base, Command(0.3), 0.1)
         assert sim.velocity == (0.3, 0.0)
         raw.send(frame(arbitration_id, data))
-        assert wait_for(lambda: code in [f.code for f in base.state().latched])
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end and sim.last_command != (0.0, 0.0):
+            base.send(Command(0.3))
+            time.sleep(0.01)
+        assert stopped_while_sending(sim, base, Command(0.3), 0.3)
         fault = next(f for f in base.state().latched if f.code == code)
         assert text in fault.message
-        assert wait_for(lambda: sim.last_command == (0.0, 0.0) and sim.velocity == (0.0, 0.0))
-        assert stopped_while_sending(sim, base, Command(0.3), 0.3)
         state = base.state()
         assert state.fault_codes == ("fault_latched",)
         assert state.velocity[0] in (0.0, 0.3)  # the implausible speed is not reported
