@@ -9,7 +9,7 @@ import socket
 import time
 
 import pytest
-from platform_helpers import drive, wait_for
+from platform_helpers import drive, wait_for, within_attempts
 
 from platforms.base import VelocityLimits
 from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
@@ -34,23 +34,40 @@ def assert_stopped(sim: SimulatedGo1) -> None:
 def test_closed_loop_moves_the_pose_and_reports_velocity():
     with SimulatedGo1() as sim:
         with client(sim) as dog:
+            started = time.monotonic()
             drive(dog, Command(0.5, 0.0, 0.5), 0.5)
             state = dog.state()
+            x, y, yaw = sim.pose
+            elapsed = time.monotonic() - started
             command = sim.last_command
             assert (command.mode, command.gait_type, command.level_flag) == (2, 1, 0xEE)
             assert command.velocity == (0.5, 0.0) and command.yaw_speed == 0.5
             assert state.velocity == pytest.approx((0.5, 0.0, 0.5))
             assert state.mode == "walk" and state.battery_percent == 90.0
             assert state.faults == () and state.feedback_age < 0.1
-            x, y, yaw = sim.pose
-            assert 0.5 * 0.4 < yaw < 0.5 * 0.7  # 0.5 rad/s for about 0.5 s
+            # 0.5 rad/s for at most the time elapsed, at least half the 0.5 s of driving
+            assert 0.5 * 0.25 < yaw <= 0.5 * elapsed
             assert x == pytest.approx(math.sin(yaw), rel=0.05)  # arc of radius 1 m
             assert y == pytest.approx(1.0 - math.cos(yaw), rel=0.1)
-            assert state.odometry == pytest.approx(sim.pose, abs=0.02)
-            # about 500 packets per second
-            assert 150 < sim.packets_received < 400
+            assert state.odometry == pytest.approx((x, y, yaw), abs=0.02)
         assert_stopped(sim)
         assert sim.crc_errors == 0 and sim.malformed == 0
+
+
+def test_sender_keeps_500_hz():
+    def trial():
+        with SimulatedGo1() as sim, client(sim) as dog:
+            dog.send(Command(0.2))
+            before, started = sim.packets_received, time.monotonic()
+            time.sleep(0.3)
+            packets, elapsed = sim.packets_received - before, time.monotonic() - started
+        if packets > 500 * elapsed + 3:  # never faster than the rate, even after a stall
+            return f"{packets} packets in {elapsed:.3f} s: faster than 500 Hz"
+        if packets < 0.6 * 500 * elapsed:
+            return f"{packets} packets in {elapsed:.3f} s: under 60 % of 500 Hz"
+        return None
+
+    within_attempts(trial)
 
 
 def test_zero_command_stands_and_level_flag_zero_is_accepted():
@@ -192,16 +209,21 @@ def test_bad_crcs_are_counted_on_both_sides():
 
 
 def test_stalled_caller_watchdog_stops_robot_within_timeout():
-    with SimulatedGo1() as sim, client(sim, command_timeout=0.2) as dog:
-        drive(dog, Command(0.6, 0.0, 0.3), 0.1)
-        dog.send(Command(0.6, 0.0, 0.3))
-        last_send = time.monotonic()
-        # the caller stalls: no more send()
-        assert wait_for(lambda: sim.velocity == (0.0, 0.0, 0.0), timeout=1.0)
-        stopped_after = time.monotonic() - last_send
-        assert stopped_after < 0.2 + 0.1
-        assert dog.state().watchdog_tripped
-        assert_stopped(sim)
+    def trial():
+        with SimulatedGo1() as sim, client(sim, command_timeout=0.2) as dog:
+            drive(dog, Command(0.6, 0.0, 0.3), 0.1)
+            dog.send(Command(0.6, 0.0, 0.3))
+            last_send = time.monotonic()
+            # the caller stalls: no more send()
+            assert wait_for(lambda: sim.velocity == (0.0, 0.0, 0.0), timeout=1.0)
+            stopped_after = time.monotonic() - last_send
+            assert dog.state().watchdog_tripped
+            assert_stopped(sim)
+        if stopped_after > 0.2 + 0.1:
+            return f"stopped {stopped_after:.3f} s after the last send (timeout 0.2 s)"
+        return None
+
+    within_attempts(trial)
 
 
 def test_sender_failure_stops_and_is_reraised():

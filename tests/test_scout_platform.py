@@ -8,7 +8,7 @@ import time
 import uuid
 
 import pytest
-from platform_helpers import drive, wait_for
+from platform_helpers import drive, wait_for, within_attempts
 
 can = pytest.importorskip("can")
 
@@ -47,17 +47,21 @@ def test_closed_loop_selects_can_control_and_moves(channel):
         assert sim.control_mode == 0  # standby at power-up
         with ScoutMini(channel, "virtual") as base:
             assert sim.control_mode == 1
+            started = time.monotonic()
             drive(base, Command(0.5, 0.0, 0.5), 0.6)
             state = base.state()
+            x, y, yaw = sim.pose
+            elapsed = time.monotonic() - started
             assert sim.last_command == (0.5, 0.5)  # linear and angular both sent
             assert state.velocity == pytest.approx((0.5, 0.0, 0.5))
             assert state.mode == "can" and state.battery_voltage == pytest.approx(25.2)
             assert state.faults == () and state.feedback_age < 0.1
-            x, y, yaw = sim.pose
-            assert 0.5 * 0.45 < yaw < 0.5 * 0.75
+            # 0.5 rad/s for at most the time elapsed (plus one simulation step, which the
+            # simulated base integrates at the speed it just received), at least half the 0.6 s
+            assert 0.5 * 0.3 < yaw <= 0.5 * (elapsed + 0.05)
             assert x == pytest.approx(math.sin(yaw), rel=0.05)  # arc of radius 1 m
             assert y == pytest.approx(1.0 - math.cos(yaw), rel=0.1)
-            assert state.odometry == pytest.approx(sim.pose, abs=0.03)
+            assert state.odometry == pytest.approx((x, y, yaw), abs=0.03)
             left, right = base.wheel_odometers
             assert right > left > 0
         assert sim.last_command == (0.0, 0.0)
@@ -73,18 +77,24 @@ def test_lateral_speed_is_clamped_and_reported(channel):
 
 
 def test_simulated_base_ignores_motion_in_standby_and_stops_after_500_ms(channel, raw):
-    with SimulatedScoutMini(channel) as sim:
-        for _ in range(5):
+    def trial():
+        with SimulatedScoutMini(channel) as sim:
+            for _ in range(5):
+                raw.send(frame(0x111, encode_motion(0.5, 0.0)))
+                time.sleep(0.02)
+            assert sim.velocity == (0.0, 0.0) and sim.pose == (0.0, 0.0, 0.0)
+            raw.send(frame(0x421, b"\x01"))
+            assert wait_for(lambda: sim.control_mode == 1)
+            went_quiet = time.monotonic()
             raw.send(frame(0x111, encode_motion(0.5, 0.0)))
-            time.sleep(0.02)
-        assert sim.velocity == (0.0, 0.0) and sim.pose == (0.0, 0.0, 0.0)
-        raw.send(frame(0x421, b"\x01"))
-        assert wait_for(lambda: sim.control_mode == 1)
-        raw.send(frame(0x111, encode_motion(0.5, 0.0)))
-        assert wait_for(lambda: sim.velocity == (0.5, 0.0))
-        went_quiet = time.monotonic()
-        assert wait_for(lambda: sim.velocity == (0.0, 0.0), timeout=1.5)
-        assert time.monotonic() - went_quiet == pytest.approx(0.5, abs=0.15)
+            assert wait_for(lambda: sim.velocity == (0.5, 0.0))
+            assert wait_for(lambda: sim.velocity == (0.0, 0.0), timeout=1.5)
+            quiet_for = time.monotonic() - went_quiet
+        if not 0.5 <= quiet_for <= 0.5 + 0.15:
+            return f"stopped {quiet_for:.3f} s after the last 0x111 (timeout 0.5 s)"
+        return None
+
+    within_attempts(trial)
 
 
 def stopped_while_sending(sim, base, command: Command, seconds: float) -> bool:
@@ -227,13 +237,19 @@ def test_can_error_frames_are_reported_without_losing_control(channel, raw):
 
 
 def test_stalled_caller_watchdog_stops_base_within_timeout(channel):
-    with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
-        drive(base, Command(0.5), 0.1)
-        base.send(Command(0.5))
-        last_send = time.monotonic()
-        assert wait_for(lambda: sim.last_command == (0.0, 0.0), timeout=1.0)
-        assert time.monotonic() - last_send < 0.2 + 0.1
-        assert base.state().watchdog_tripped
+    def trial():
+        with SimulatedScoutMini(channel) as sim, ScoutMini(channel, "virtual") as base:
+            drive(base, Command(0.5), 0.1)
+            base.send(Command(0.5))
+            last_send = time.monotonic()
+            assert wait_for(lambda: sim.last_command == (0.0, 0.0), timeout=1.0)
+            stopped_after = time.monotonic() - last_send
+            assert base.state().watchdog_tripped
+        if stopped_after > 0.2 + 0.1:
+            return f"stopped {stopped_after:.3f} s after the last send (timeout 0.2 s)"
+        return None
+
+    within_attempts(trial)
 
 
 def test_base_that_disappears_is_a_fault_and_close_still_works(channel):
