@@ -2,8 +2,9 @@
 
 Standard 11-bit ids, 500 kbit/s, multi-byte fields big-endian, no checksum (``PROTOCOLS.md``).
 Each frame is one fixed :mod:`struct` layout: the five frames and the motor frames are a handful of
-integers each, so a format string per frame is the shortest byte-exact description (a DBC file
-would add the Motorola start-bit convention and a cantools dependency to the codec for no gain).
+integers each, so a format string per frame is the shortest byte-exact description, and the
+codec needs no CAN library. The same frames are described for tools in :data:`DBC_FILE` (e.g.
+``python -m cantools decode`` on a ``candump`` log); a test keeps the two in agreement.
 
 Scaled fields are rounded to the nearest unit, e.g. 0.15 m/s -> 150 mm/s.
 """
@@ -13,10 +14,14 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from pathlib import Path
 
 from safety_filter.exceptions import InvalidInputError, MissingDependencyError, ProtocolError
 
 from .base import VelocityLimits
+
+#: A DBC database of the frames below (installed with the package), for cantools and CAN tools.
+DBC_FILE = Path(__file__).with_name("scout_mini.dbc")
 
 MOTION_COMMAND_ID = 0x111
 CONTROL_MODE_ID = 0x421
@@ -214,6 +219,7 @@ __all__ = [
     "CONTROL_RC",
     "CONTROL_STANDBY",
     "CONTROL_UART",
+    "DBC_FILE",
     "ERROR_BITS",
     "MOTION_COMMAND_ID",
     "MOTION_FEEDBACK_ID",
