@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import errno
-import importlib.util
 import math
 import socket
+import sys
 import time
 
 import pytest
@@ -253,21 +253,29 @@ def test_connect_fails_clearly_when_nobody_answers():
         mute.close()
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("unitree_legged_sdk") is not None, reason="the SDK is installed"
-)
-def test_sdk_backend_names_its_extra_when_absent():
+def test_sdk_backend_names_its_extra_when_absent(monkeypatch):
+    monkeypatch.setitem(sys.modules, "unitree_legged_sdk", None)  # import fails as if absent
     with pytest.raises(MissingDependencyError, match=r"safety-filter\[go1-sdk\]"):
         Go1("127.0.0.1", 9, 0, backend="sdk").connect()
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
 
 
 def test_sdk_backend_closes_the_loop():
     pytest.importorskip("unitree_legged_sdk.robot_interface")
     with SimulatedGo1() as sim:
-        with Go1(*sim.address, 18188, backend="sdk") as dog:
+        with Go1(*sim.address, free_udp_port(), backend="sdk") as dog:
             drive(dog, Command(0.5, 0.1, 0.5), 0.3)
             assert dog.state().velocity == pytest.approx((0.5, 0.1, 0.5), abs=1e-6)
             assert sim.crc_errors == 0 and sim.pose[0] > 0.05
+            sim.set_state_fields(velocity=(NAN, 0.0, 0.0))  # judged like the UDP backend's
+            assert wait_for(lambda: "implausible_speed" in dog.state().fault_codes)
+            drive(dog, Command(0.5), 0.05)
+            assert_stopped(sim)
         assert_stopped(sim)
 
 
