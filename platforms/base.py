@@ -356,15 +356,19 @@ class Platform(ABC):
     def clear_faults(self) -> bool:
         """Acknowledge the latched faults (the reset after an e-stop or error has been released).
 
-        Refused while any fault that stops motion is still active: the latch stays and False is
-        returned (see :attr:`PlatformState.faults`). On success the latch is emptied and the
-        command is zeroed, so the robot moves again only with the next :meth:`send`, never by
-        the reset itself. Never raises.
+        Refused while any fault that stops motion is still active, or while not connected
+        (nothing tells whether the condition is gone): the latch stays and False is returned
+        (see :attr:`PlatformState.faults`). On success the latch is emptied and the command is
+        zeroed, so the robot moves again only with the next :meth:`send`, never by the reset
+        itself. The latch survives :meth:`close` and :meth:`connect`. Never raises.
 
         Returns:
             True if nothing is latched any more.
         """
         with self._lock:
+            if self._latched and not self._open_transport:
+                logger.warning("%s: clear_faults() refused: not connected", type(self).__name__)
+                return False
             active = [
                 f for f in self._active_faults(self._feedback(), time.monotonic()) if f.stops_motion
             ]
@@ -451,12 +455,13 @@ class Platform(ABC):
         """Latch every fault of ``faults`` that stops motion and latches (any thread).
 
         Robots call it for each frame they decode, so a fault shorter than a send period latches
-        too; :meth:`_faults` calls it for the latest feedback. Faults of a feedback snapshot taken
-        after ``seen_at`` [s, monotonic] are ignored if :meth:`clear_faults` succeeded since
-        (it judged a newer snapshot).
+        too; :meth:`_faults` calls it for the latest feedback. Nothing latches while not
+        connected (e.g. a base that reports standby until the handshake selects CAN control).
+        Faults of a feedback snapshot taken after ``seen_at`` [s, monotonic] are ignored if
+        :meth:`clear_faults` succeeded since (it judged a newer snapshot).
         """
         with self._lock:
-            if seen_at is not None and seen_at < self._cleared_at:
+            if not self._open_transport or (seen_at is not None and seen_at < self._cleared_at):
                 return
             for fault in faults:
                 if fault.stops_motion and fault.latches and fault.code not in self._latched:

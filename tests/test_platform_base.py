@@ -172,6 +172,22 @@ def test_a_released_fault_stays_latched_until_clear_faults():
         assert robot.clear_faults()  # nothing latched: nothing to refuse
 
 
+def test_the_latch_survives_a_reconnect_and_is_not_cleared_while_disconnected():
+    robot = FakeRobot()
+    with robot:
+        robot.robot_faults = (Fault("estop", "pressed"),)
+        assert wait_for(lambda: robot.state().latched != ())
+        robot.robot_faults = ()
+    assert not robot.clear_faults()  # not connected: nothing says the condition is gone
+    with robot:
+        robot.send(Command(1.0))
+        time.sleep(0.05)
+        assert robot.state().commanded == Command.zero()
+        assert robot.clear_faults()
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+
+
 def test_a_fault_that_does_not_latch_stops_motion_only_while_it_lasts():
     with FakeRobot() as robot:
         robot.robot_faults = (Fault("stale", "old data", latches=False),)
@@ -181,6 +197,18 @@ def test_a_fault_that_does_not_latch_stops_motion_only_while_it_lasts():
         robot.robot_faults = ()
         robot.send(Command(1.0))
         assert wait_for(lambda: robot.state().commanded == Command(1.0))
+
+
+def test_faults_during_the_handshake_do_not_latch():
+    class Handshake(FakeRobot):
+        def _open(self) -> None:
+            super()._open()
+            self._latch((Fault("control_mode", "standby until CAN control is selected"),))
+
+    with Handshake() as robot:
+        robot.send(Command(1.0))
+        assert wait_for(lambda: robot.state().commanded == Command(1.0))
+        assert robot.state().latched == ()
 
 
 def test_implausible_measured_speeds():
