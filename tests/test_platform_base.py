@@ -8,6 +8,7 @@ import time
 import pytest
 from platform_helpers import drive, wait_for, within_attempts
 
+import platforms.base
 from platforms.base import Fault, Feedback, Platform, VelocityLimits
 from safety_filter.exceptions import InvalidInputError, PlatformError
 from safety_filter.types import Command
@@ -86,22 +87,48 @@ def test_sends_latest_command_at_rate_and_clamps():
         assert not robot.state().clamped
 
 
-def test_sender_keeps_its_rate():
-    def trial():
-        with FakeRobot() as robot:  # 200 Hz
-            started = time.monotonic()
-            time.sleep(0.2)
-            elapsed = time.monotonic() - started
-            frames = [t for t, _ in robot.frames if t >= started]
-        periods = [b - a for a, b in itertools.pairwise(frames)]
-        # never faster than the rate (no bursts after a stall); on time at least half the time
-        if len(frames) > 200 * elapsed + 2:
-            return f"{len(frames)} frames in {elapsed:.3f} s"
-        if len(periods) < 10 or sorted(periods)[len(periods) // 2] > 1.5 / 200:
-            return f"median period of {len(periods)} over 1.5 / 200 s"
-        return None
+class FakeClock:
+    """Stands in for platforms.base's ``time``; the sender thread's waits advance it."""
 
-    within_attempts(trial)
+    def __init__(self, end: float) -> None:
+        self.now, self.end = 0.0, end
+
+    def monotonic(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += max(seconds, 0.0)
+
+    # the sender thread's stop event
+    def is_set(self) -> bool:
+        return self.now >= self.end
+
+    def wait(self, seconds: float) -> bool:
+        self.sleep(seconds)
+        return self.is_set()
+
+
+def test_sender_keeps_its_rate_and_does_not_burst_after_a_stall(monkeypatch):
+    """The sender's pacing on a simulated clock (exact, whatever the machine's load)."""
+    clock = FakeClock(end=1.0)
+    monkeypatch.setattr(platforms.base, "time", clock)
+
+    class Timed(FakeRobot):
+        def _transmit(self, command: Command) -> None:
+            self.frames.append((clock.now, command))
+            clock.now += 0.0002  # each frame costs 0.2 ms
+            if len(self.frames) == 100:
+                clock.now += 0.05  # a 50 ms stall
+
+    robot = Timed(stop_frames=1)  # 200 Hz
+    robot._stop_requested = clock
+    robot._run()  # the sender thread's loop, here in the test's thread
+    times = [t for t, _ in robot.frames[:-1]]  # the last frame is the stop frame
+    periods = [b - a for a, b in itertools.pairwise(times)]
+    assert len(times) == pytest.approx(200 - 10, abs=2)  # 1 s at 200 Hz less the stall
+    assert min(periods) == pytest.approx(1 / 200.0, abs=1e-9)  # on schedule, no catch-up burst
+    assert sorted(periods)[-2] == pytest.approx(1 / 200.0, abs=1e-9)
+    assert max(periods) == pytest.approx(0.05 + 0.0002, abs=1e-9)  # only the stall is longer
 
 
 def test_watchdog_zeroes_a_stale_command_within_timeout():
