@@ -363,7 +363,7 @@ class Platform(ABC):
         itself. The latch survives :meth:`close` and :meth:`connect`. Never raises.
 
         Returns:
-            True if nothing is latched any more.
+            True if nothing is latched any more and no fault stops motion; False if refused.
         """
         with self._lock:
             if self._latched and not self._open_transport:
