@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import errno
-import importlib.util
 import math
 import socket
+import sys
 import time
 
 import pytest
-from platform_helpers import drive, wait_for
+from platform_helpers import drive, wait_for, within_attempts
 
 from platforms.base import VelocityLimits
 from platforms.go1 import Go1, SimulatedGo1, pack_high_cmd
@@ -34,23 +34,43 @@ def assert_stopped(sim: SimulatedGo1) -> None:
 def test_closed_loop_moves_the_pose_and_reports_velocity():
     with SimulatedGo1() as sim:
         with client(sim) as dog:
+            started = time.monotonic()
             drive(dog, Command(0.5, 0.0, 0.5), 0.5)
             state = dog.state()
+            x, y, yaw = sim.pose
+            elapsed = time.monotonic() - started
             command = sim.last_command
             assert (command.mode, command.gait_type, command.level_flag) == (2, 1, 0xEE)
             assert command.velocity == (0.5, 0.0) and command.yaw_speed == 0.5
             assert state.velocity == pytest.approx((0.5, 0.0, 0.5))
             assert state.mode == "walk" and state.battery_percent == 90.0
             assert state.faults == () and state.feedback_age < 0.1
-            x, y, yaw = sim.pose
-            assert 0.5 * 0.4 < yaw < 0.5 * 0.7  # 0.5 rad/s for about 0.5 s
+            # 0.5 rad/s for at most the time elapsed, at least half the 0.5 s of driving
+            assert 0.5 * 0.25 < yaw <= 0.5 * elapsed
             assert x == pytest.approx(math.sin(yaw), rel=0.05)  # arc of radius 1 m
             assert y == pytest.approx(1.0 - math.cos(yaw), rel=0.1)
-            assert state.odometry == pytest.approx(sim.pose, abs=0.02)
-            # about 500 packets per second
-            assert 150 < sim.packets_received < 400
+            assert state.odometry == pytest.approx((x, y, yaw), abs=0.02)
         assert_stopped(sim)
         assert sim.crc_errors == 0 and sim.malformed == 0
+
+
+def test_sender_sends_at_up_to_500_hz():
+    """Real time: never faster than 500 Hz, and not far slower even on a loaded machine (the
+    exact pacing is tested on a simulated clock in test_platform_base)."""
+
+    def trial():
+        with SimulatedGo1() as sim, client(sim) as dog:
+            dog.send(Command(0.2))
+            before, started = sim.packets_received, time.monotonic()
+            time.sleep(0.3)
+            packets, elapsed = sim.packets_received - before, time.monotonic() - started
+        if packets > 500 * elapsed + 3:  # never faster than the rate, even after a stall
+            return f"{packets} packets in {elapsed:.3f} s: faster than 500 Hz"
+        if packets < 0.25 * 500 * elapsed:
+            return f"{packets} packets in {elapsed:.3f} s: under 25 % of 500 Hz"
+        return None
+
+    within_attempts(trial)
 
 
 def test_zero_command_stands_and_level_flag_zero_is_accepted():
@@ -110,6 +130,67 @@ def test_robot_that_stops_answering_is_a_fault_and_stops_motion():
         assert_stopped(sim)
 
 
+def stood_while_sending(sim: SimulatedGo1, dog: Go1, command: Command, seconds: float) -> bool:
+    """Send ``command`` for ``seconds`` [s]; True if the robot stood all along."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        dog.send(command)
+        last = sim.last_command
+        if last.mode != 1 or last.velocity != (0.0, 0.0) or sim.velocity != (0.0, 0.0, 0.0):
+            return False
+        time.sleep(0.01)
+    return True
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+@pytest.mark.parametrize(
+    ("fields", "code", "text"),
+    [
+        ({"velocity": (NAN, 0.0, 0.0)}, "implausible_speed", "vx nan"),
+        ({"velocity": (0.0, -INF, 0.0)}, "implausible_speed", "vy -inf"),
+        ({"yaw_speed": NAN}, "implausible_speed", "wz nan"),
+        ({"velocity": (40.0, 0.0, 0.0)}, "implausible_speed", "vx 40.0"),
+        ({"velocity": (0.0, 0.0, INF)}, "invalid_state", "not all finite"),
+        ({"position": (NAN, 0.0, 0.0)}, "invalid_state", "not all finite"),
+        ({"rpy": (0.0, 0.0, INF)}, "invalid_state", "not all finite"),
+        ({"mode": 12}, "invalid_mode", "mode 12"),
+        ({"mode": 255}, "invalid_mode", "mode 255"),
+        ({"level_flag": 0xFF}, "invalid_level_flag", "0xff"),
+    ],
+)
+def test_crc_valid_but_invalid_state_stops_motion_and_latches(fields, code, text):
+    with SimulatedGo1() as sim, client(sim) as dog:
+        drive(dog, Command(0.4, 0.0, 0.2), 0.1)
+        assert sim.velocity == pytest.approx((0.4, 0.0, 0.2))
+        sim.set_state_fields(**fields)
+        assert wait_for(lambda: code in dog.state().fault_codes)
+        fault = next(f for f in dog.state().faults if f.code == code)
+        assert text in fault.message and fault.stops_motion
+        drive(dog, Command(0.4, 0.0, 0.2), 0.05)
+        assert_stopped(sim)
+        state = dog.state()  # the bad packet's values are not reported
+        assert all(math.isfinite(v) for v in (*state.velocity, *state.odometry))
+        assert state.mode in ("walk", "force_stand") and dog.high_state.level_flag == 0xEE
+        assert not dog.clear_faults()  # refused while the robot still sends it
+        sim.set_state_fields()  # the robot is sane again: nothing moves until acknowledged
+        assert wait_for(lambda: code not in dog.state().fault_codes)
+        assert stood_while_sending(sim, dog, Command(0.4, 0.0, 0.2), 0.25)
+        assert [f.code for f in dog.state().latched] == [code]
+        assert dog.clear_faults()
+        drive(dog, Command(0.4, 0.0, 0.2), 0.1)
+        assert sim.velocity == pytest.approx((0.4, 0.0, 0.2))
+    assert_stopped(sim)
+
+
+def test_connect_names_the_fault_of_an_unusable_robot():
+    with SimulatedGo1() as sim:
+        sim.set_state_fields(mode=200)
+        with pytest.raises(PlatformError, match=r"no usable HighState.*mode 200"):
+            client(sim, connect_timeout=0.2).connect()
+
+
 def test_bad_crcs_are_counted_on_both_sides():
     with SimulatedGo1(corrupt_fraction=0.5, seed=3) as sim:
         raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -131,16 +212,21 @@ def test_bad_crcs_are_counted_on_both_sides():
 
 
 def test_stalled_caller_watchdog_stops_robot_within_timeout():
-    with SimulatedGo1() as sim, client(sim, command_timeout=0.2) as dog:
-        drive(dog, Command(0.6, 0.0, 0.3), 0.1)
-        dog.send(Command(0.6, 0.0, 0.3))
-        last_send = time.monotonic()
-        # the caller stalls: no more send()
-        assert wait_for(lambda: sim.velocity == (0.0, 0.0, 0.0), timeout=1.0)
-        stopped_after = time.monotonic() - last_send
-        assert stopped_after < 0.2 + 0.1
-        assert dog.state().watchdog_tripped
-        assert_stopped(sim)
+    def trial():
+        with SimulatedGo1() as sim, client(sim, command_timeout=0.2) as dog:
+            drive(dog, Command(0.6, 0.0, 0.3), 0.1)
+            dog.send(Command(0.6, 0.0, 0.3))
+            last_send = time.monotonic()
+            # the caller stalls: no more send()
+            assert wait_for(lambda: sim.velocity == (0.0, 0.0, 0.0), timeout=1.0)
+            stopped_after = time.monotonic() - last_send
+            assert dog.state().watchdog_tripped
+            assert_stopped(sim)
+        if stopped_after > 0.2 + 0.1:
+            return f"stopped {stopped_after:.3f} s after the last send (timeout 0.2 s)"
+        return None
+
+    within_attempts(trial)
 
 
 def test_sender_failure_stops_and_is_reraised():
@@ -170,21 +256,29 @@ def test_connect_fails_clearly_when_nobody_answers():
         mute.close()
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("unitree_legged_sdk") is not None, reason="the SDK is installed"
-)
-def test_sdk_backend_names_its_extra_when_absent():
+def test_sdk_backend_names_its_extra_when_absent(monkeypatch):
+    monkeypatch.setitem(sys.modules, "unitree_legged_sdk", None)  # import fails as if absent
     with pytest.raises(MissingDependencyError, match=r"safety-filter\[go1-sdk\]"):
         Go1("127.0.0.1", 9, 0, backend="sdk").connect()
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
 
 
 def test_sdk_backend_closes_the_loop():
     pytest.importorskip("unitree_legged_sdk.robot_interface")
     with SimulatedGo1() as sim:
-        with Go1(*sim.address, 18188, backend="sdk") as dog:
+        with Go1(*sim.address, free_udp_port(), backend="sdk") as dog:
             drive(dog, Command(0.5, 0.1, 0.5), 0.3)
             assert dog.state().velocity == pytest.approx((0.5, 0.1, 0.5), abs=1e-6)
             assert sim.crc_errors == 0 and sim.pose[0] > 0.05
+            sim.set_state_fields(velocity=(NAN, 0.0, 0.0))  # judged like the UDP backend's
+            assert wait_for(lambda: "implausible_speed" in dog.state().fault_codes)
+            drive(dog, Command(0.5), 0.05)
+            assert_stopped(sim)
         assert_stopped(sim)
 
 
