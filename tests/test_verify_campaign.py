@@ -147,7 +147,8 @@ def test_cli_exit_codes_json_and_report(tmp_path, capsys):
     captured = capsys.readouterr()
     assert code == 0
     summary = json.loads(captured.out)  # nothing but the JSON on stdout
-    assert summary["passed"] and summary["counts"]["failed"] == 0
+    assert summary["passed"] and summary["verdict"] == "PASS"
+    assert summary["counts"]["violations"] == summary["counts"]["errors"] == 0
     assert "cases" in captured.err  # the progress bar
     assert summary == json.loads((out / "summary.json").read_text(encoding="utf-8"))
     report = (out / "report.md").read_text(encoding="utf-8")
@@ -175,7 +176,8 @@ def test_cli_exit_codes_json_and_report(tmp_path, capsys):
     )
     summary = json.loads(capsys.readouterr().out)
     assert code == 1
-    assert summary["failing_cases"] and summary["failing_cases"][0].startswith("a-go1-")
+    assert summary["verdict"] == "FAIL"
+    assert summary["violating_cases"] and summary["violating_cases"][0].startswith("a-go1-")
     worst = summary["worst_cases"][0]
     assert worst["margin"] < 0 and "robot_speed" in worst["parameters"]
 
@@ -249,3 +251,118 @@ def test_killed_cli_campaign_resumes_without_redoing_cases(tmp_path, monkeypatch
     assert finished.isdisjoint(seen)
     assert result.computed == len(seen) == len(result.rows) - len(finished)
     assert len({row["case_id"] for row in result.rows}) == len(result.rows)
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ('solver = "gurobi"\n', "solver"),  # unknown solver
+        ('solver = "qpsolvers:gurobi"\n', "solver"),  # solver whose package is missing
+        ('solvr = "daqp"\n', "solvr"),  # unknown key
+        ("dt = -0.05\n", "dt"),  # impossible value
+        ('personalization = "no-such-rows.toml"\n', "personalization"),
+        ("verify = 3\n", "verify"),
+        ("[verify]\nhuman_speed_max = -1.6\n", "human_speed_max"),
+        ("[verify.plant]\ndecel = 0.0\n", "decel"),
+        ("[verify.plant]\nbrakes = 2.0\n", "brakes"),
+    ],
+)
+def test_configuration_is_checked_before_the_first_case(tmp_path, monkeypatch, capsys, text, key):
+    """A configuration that cannot run stops verify before any case: exit 2, one line naming
+    the key, nothing evaluated, no results file."""
+    seen = _record_evaluations(monkeypatch)
+    config = tmp_path / "bad.toml"
+    config.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    argv = ["verify", "--config", str(config), "--quick", "--workers", "1", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert key in err
+    assert seen == [] and not (out / "results.csv").exists()
+
+
+def _erring_analytic(monkeypatch, fails):
+    """Make the analytic evaluation raise for the cases where ``fails(params)``."""
+    from safety_filter.verify import analytic
+
+    real = analytic.evaluate_analytic
+
+    def evaluate(case, config, plant, iso):
+        if fails(case.params):
+            raise ZeroDivisionError("deliberate")
+        return real(case, config, plant, iso)
+
+    monkeypatch.setattr(analytic, "evaluate_analytic", evaluate)
+
+
+def _cli(config, out, capsys):
+    argv = ["verify", "--config", str(config), "--quick", "--cases", "0", "--workers", "1"]
+    code = main([*argv, "--out", str(out)])
+    return code, capsys.readouterr()
+
+
+def test_a_case_that_errors_is_an_error_never_a_pass_or_violation(tmp_path, monkeypatch, capsys):
+    _, config = _targets(tmp_path)
+    _erring_analytic(monkeypatch, lambda p: p["robot_speed"] == 0.0)
+    out = tmp_path / "out"
+    code, captured = _cli(config, out, capsys)
+    assert code == 2  # ERROR: no violation, some cases not evaluated
+    assert captured.out.startswith("ERROR: ")
+    assert "error in 12 cases: ZeroDivisionError: deliberate" in captured.out
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["verdict"] == "ERROR" and not summary["passed"]
+    counts = summary["counts"]
+    assert (counts["cases"], counts["errors"], counts["violations"]) == (60, 12, 0)
+    assert counts["passed"] + counts["not_applicable"] == 48
+    assert summary["errors"] == {"ZeroDivisionError: deliberate": 12}
+    assert len(summary["error_cases"]) == 12 and not summary["violating_cases"]
+    assert all(case["outcome"] != "error" for case in summary["worst_cases"])
+    rows = ResultsStore(out).read()
+    erred = [row for row in rows if row["outcome"] == "error"]
+    assert len(erred) == 12
+    assert all(r["passed"] is None and r["margin"] is None and r["error"] for r in erred)
+    assert {r["outcome"] for r in rows} == {"pass", "not_applicable", "error"}
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "Verdict: ERROR" in report and "| 12 | ZeroDivisionError: deliberate |" in report
+    for text in (captured.out, report, (out / "results.csv").read_text(encoding="utf-8")):
+        assert "nan" not in text.lower()
+
+
+def test_a_violation_beside_errors_fails(tmp_path, monkeypatch, capsys):
+    scanner = tmp_path / "scanner.toml"  # fails (see test_cli_exit_codes_json_and_report)
+    scanner.write_text('robot = "go1"\n[verify]\napproach = "parallel"\n', encoding="utf-8")
+    _erring_analytic(monkeypatch, lambda p: p["approach_angle_deg"] == 90.0)
+    code, captured = _cli(scanner, tmp_path / "out", capsys)
+    assert code == 1 and captured.out.startswith("FAIL: ")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text(encoding="utf-8"))
+    assert summary["verdict"] == "FAIL"
+    assert summary["counts"]["violations"] > 0 and summary["counts"]["errors"] == 20
+    assert set(summary["violating_cases"]).isdisjoint(summary["error_cases"])
+
+
+def test_a_non_finite_margin_is_an_error(tmp_path, monkeypatch):
+    from safety_filter.verify import analytic
+
+    real = analytic.evaluate_analytic
+
+    def evaluate(case, config, plant, iso):
+        return {**real(case, config, plant, iso), "margin": float("nan")}
+
+    monkeypatch.setattr(analytic, "evaluate_analytic", evaluate)
+    (targets, iso), _ = _targets(tmp_path)
+    result = run_campaign(targets, iso, tmp_path / "out", sweep=ANALYTIC, report=False)
+    assert result.summary["verdict"] == "ERROR"
+    assert result.summary["errors"] == {"non-finite margin nan": 60}
+    assert all(row["margin"] is None and row["outcome"] == "error" for row in result.rows)
+
+
+def test_resume_refuses_a_results_file_with_other_columns(tmp_path):
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    run_campaign(targets, iso, out, sweep=ANALYTIC, report=False)
+    lines = (out / "results.csv").read_text(encoding="utf-8").splitlines()
+    old = [lines[0].replace(",outcome", ""), *lines[1:]]  # as written before the column existed
+    (out / "results.csv").write_text("\n".join(old) + "\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="other columns"):
+        run_campaign(targets, iso, out, sweep=ANALYTIC, resume=True, report=False)

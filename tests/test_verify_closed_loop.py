@@ -153,7 +153,7 @@ def test_filter_without_reaction_time_fails_in_closed_loop():
     assert evaluate_closed_loop(standing, safe, plant, THIN_SLACK)["passed"]
 
 
-def test_unsafe_campaign_names_the_failing_cases(tmp_path):
+def test_unsafe_campaign_names_the_violating_cases(tmp_path):
     path = tmp_path / "unsafe.toml"
     path.write_text(
         '[robot]\nbase = "scout_mini"\nt2 = 0.2\n[verify]\napproach = "orthogonal"\n'
@@ -165,7 +165,7 @@ def test_unsafe_campaign_names_the_failing_cases(tmp_path):
     sweep = SweepSettings.quick(closed_loop=2)
     result = run_campaign(targets, iso, tmp_path / "out", sweep=sweep, report=False)
     assert not result.passed
-    failing = set(result.summary["failing_cases"])
+    failing = set(result.summary["violating_cases"])
     rows = {row["case_id"]: row for row in result.rows}
     assert failing and all(not rows[c]["passed"] for c in failing)
     worst = result.summary["worst_cases"][0]
@@ -180,7 +180,7 @@ def test_default_configuration_passes_quick_sweep_both_robots(tmp_path):
     targets, iso = load_targets(path, None, None)
     assert sorted(targets) == ["go1", "scout_mini"]
     result = run_campaign(targets, iso, tmp_path / "out", sweep=SweepSettings.quick(), report=False)
-    assert result.passed, result.summary["failing_cases"]
+    assert result.passed, result.summary["violating_cases"]
 
 
 def test_filter_claiming_stronger_brakes_fails():

@@ -2,8 +2,9 @@
 
 Runs the analytic check and the closed-loop sweep (see :mod:`safety_filter.verify`), writes
 ``results.csv``, ``summary.json`` and ``report.md`` (with plots) into ``--out`` and exits 0 when
-every case passes, 1 when any case violates (or could not be evaluated), 2 on a usage or input
-error. ``--json`` prints the summary on stdout and nothing else; progress goes to stderr.
+every case passes (PASS), 1 when any case violates (FAIL), 2 when no case violates but some could
+not be evaluated (ERROR) and on a usage or input error (the configuration is checked before the
+first case). ``--json`` prints the summary on stdout and nothing else; progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from pathlib import Path
 
 from ..config import PROFILES
 from ..exceptions import ConfigError
+
+#: Exit code of each verdict (usage and input errors exit 2 as well).
+EXIT_CODES = {"PASS": 0, "FAIL": 1, "ERROR": 2}
 
 
 def _positive_int(text: str) -> int:
@@ -39,9 +43,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Analytic check and closed-loop sweep of the filter's stop distances against ISO/TS "
             "15066 or ISO 13855. Writes results.csv, summary.json and report.md (with plots) to "
-            "--out. Exit 0: every case passes; 1: a case violates (or failed to evaluate); 2: "
-            "usage or input error. ISO terms (intrusion distance, uncertainties, detection) and "
-            "the real robot go in a [verify] / [verify.plant] table of --config."
+            "--out. Exit 0: every case passes; 1: a case violates; 2: a case could not be "
+            "evaluated (and none violates), or a usage or input error. ISO terms (intrusion "
+            "distance, uncertainties, detection) and the real robot go in a [verify] / "
+            "[verify.plant] table of --config."
         ),
     )
     parser.add_argument("--config", type=Path, help="filter settings TOML, optional [verify] table")
@@ -113,12 +118,13 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         counts = summary["counts"]
-        verdict = "PASS" if result.passed else "FAIL"
         print(
-            f"{verdict}: {counts['passed']} of {counts['cases']} cases pass, {counts['failed']} "
-            f"violate, {counts['not_applicable']} not applicable ({iso.standard}); "
-            f"report {summary['files']['report']}"
+            f"{summary['verdict']}: {counts['passed']} of {counts['cases']} cases pass, "
+            f"{counts['violations']} violate, {counts['not_applicable']} not applicable, "
+            f"{counts['errors']} errors ({iso.standard}); report {summary['files']['report']}"
         )
         for case in summary["worst_cases"][:3]:
-            print(f"  worst margin {case.get('margin', float('nan')):+.3f} m: {case['case_id']}")
-    return 0 if result.passed else 1
+            print(f"  worst margin {case['margin']:+.3f} m: {case['case_id']}")
+        for text, count in list(summary["errors"].items())[:3]:
+            print(f"  error in {count} cases: {' '.join(text.split())}")
+    return EXIT_CODES[summary["verdict"]]

@@ -10,6 +10,7 @@ process pool or on Dask), appends every result to ``results.csv`` as it arrives 
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -53,6 +54,14 @@ def default_plant(profile: RobotProfile) -> Plant:
     )
 
 
+def _table(data: dict[str, Any], key: str, name: str) -> dict[str, Any]:
+    """``data[key]`` removed from ``data``, a TOML table ({} when absent)."""
+    value = data.pop(key, {})
+    if not isinstance(value, dict):
+        raise ConfigError(f"{name}: expected a table, got {value!r}")
+    return dict(value)
+
+
 def load_targets(
     config_path: str | Path | None, robot: str | None, standard: str | None
 ) -> tuple[dict[str, Target], IsoSettings]:
@@ -70,7 +79,7 @@ def load_targets(
     data: dict[str, Any] = {}
     if config_path is not None:
         data = load_toml(config_path)
-        verify = dict(data.pop("verify", {}) or {})
+        verify = _table(data, "verify", "verify")
     if "robot" in data:
         configs = [FilterConfig.from_dict(data)]
         if robot is not None and configs[0].profile.name != robot:
@@ -81,7 +90,7 @@ def load_targets(
     else:
         names = [robot] if robot is not None else sorted(PROFILES)
         configs = [FilterConfig.from_dict({**data, "robot": name}) for name in names]
-    plant_overrides = dict(verify.pop("plant", {}) or {})
+    plant_overrides = _table(verify, "plant", "verify.plant")
     if standard is not None:
         verify["standard"] = standard
     iso = IsoSettings().with_(**verify)
@@ -90,6 +99,34 @@ def load_targets(
         for c in configs
     }
     return targets, iso
+
+
+def check_targets(targets: dict[str, Target]) -> None:
+    """Build each target's filter once, before the first case: a configuration that cannot run
+    (unknown solver, missing package, unreadable personalization file, native code required
+    but impossible) raises :class:`ConfigError` naming the robot and the key, instead of
+    making every case an error."""
+    from ..filter import SafetyFilter
+    from ..proxemics.personalization import RubberSheet
+    from ..solvers import make_backend
+
+    for name, target in targets.items():
+        config = target.config
+        try:
+            make_backend(config.solver)
+        except SafetyFilterError as err:
+            raise ConfigError(f"{name}: solver = {config.solver!r}: {err}") from err
+        if config.personalization is not None:
+            try:
+                RubberSheet.load(config.personalization)
+            except SafetyFilterError as err:
+                raise ConfigError(
+                    f"{name}: personalization = {config.personalization!r}: {err}"
+                ) from err
+        try:
+            SafetyFilter(config)
+        except SafetyFilterError as err:
+            raise ConfigError(f"{name}: {err}") from err
 
 
 def build_cases(
@@ -105,11 +142,21 @@ def build_cases(
     return cases
 
 
+def outcome(row: dict[str, Any]) -> str:
+    """What an evaluated row came to (one of :data:`~.store.OUTCOMES`)."""
+    if row.get("error"):
+        return "error"
+    if not row.get("applicable"):
+        return "not_applicable"
+    return "pass" if row.get("passed") else "violation"
+
+
 def evaluate_cases(cases: Sequence[Case], context: Context) -> list[dict[str, Any]]:
     """Evaluate ``cases`` into result rows (module level: runs in worker processes too).
 
-    A library error inside one case (a solver or simulator failure) is recorded in that row's
-    ``error`` and counts as a failure; any other exception is a bug and propagates.
+    A case whose evaluation raises, or gives a non-finite margin, is an error: its row keeps the
+    case's parameters and the error text, with no verdict (``passed`` and ``margin`` empty);
+    the other cases go on.
     """
     from .analytic import evaluate_analytic
     from .closed_loop import evaluate_closed_loop
@@ -126,14 +173,15 @@ def evaluate_cases(cases: Sequence[Case], context: Context) -> list[dict[str, An
         }
         try:
             row = evaluate(case, target.config, target.plant, context.iso)
-        except SafetyFilterError as err:
-            row = {
-                **case.params,
-                "passed": False,
-                "applicable": True,
-                "error": f"{type(err).__name__}: {err}",
-            }
-        rows.append({**head, **row})
+        except Exception as err:  # any failure is this case's error, never a pass or violation
+            row = {**case.params, "error": f"{type(err).__name__}: {err}"}
+        else:
+            margin = row.get("margin")
+            if margin is not None and not math.isfinite(margin):
+                row = {**row, "margin": None, "error": f"non-finite margin {margin!r}"}
+        if row.get("error"):
+            row = {**row, "passed": None, "applicable": None}
+        rows.append({**head, "outcome": outcome(row), **row})
     return rows
 
 
@@ -201,6 +249,7 @@ def run_campaign(
     from .runner import chunks, run_tasks
 
     sweep = sweep or SweepSettings()
+    check_targets(targets)
     cases = build_cases(targets, iso, sweep, seed)
     record = settings_record(targets, iso, sweep, seed)
     context = Context(targets, iso)
@@ -243,9 +292,11 @@ __all__ = [
     "Context",
     "Target",
     "build_cases",
+    "check_targets",
     "default_plant",
     "evaluate_cases",
     "load_targets",
+    "outcome",
     "run_campaign",
     "settings_record",
 ]

@@ -79,12 +79,24 @@ def versions() -> dict[str, str | None]:
     return out
 
 
-def _failed(row: dict[str, Any]) -> bool:
-    return bool(row.get("applicable")) and not row.get("passed")
+#: summary.json's count for each outcome (:data:`~.store.OUTCOMES`).
+COUNTED = {
+    "pass": "passed",
+    "violation": "violations",
+    "not_applicable": "not_applicable",
+    "error": "errors",
+}
+#: Distinct error texts listed in the report and on the command line.
+ERRORS_LISTED = 10
+
+
+def _judged(row: dict[str, Any]) -> bool:
+    """The case passed or violated and has a margin."""
+    return row["outcome"] in ("pass", "violation") and row.get("margin") is not None
 
 
 def _brief(row: dict[str, Any]) -> dict[str, Any]:
-    keys = ("case_id", "kind", "robot", "standard", "margin", "required", "budget", "error")
+    keys = ("case_id", "kind", "robot", "standard", "outcome", "margin", "required", "budget")
     out = {k: row.get(k) for k in keys if row.get(k) is not None}
     out["parameters"] = {k: row.get(k) for k in CASE_FIELDS[row["kind"]] if row.get(k) is not None}
     if row.get("terms"):
@@ -92,15 +104,21 @@ def _brief(row: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _margin_key(row: dict[str, Any]) -> float:
-    margin = row.get("margin")
-    return -math.inf if row.get("error") else (math.inf if margin is None else margin)
+def verdict(counts: dict[str, int]) -> str:
+    """FAIL if any case violates; else ERROR if any case could not be evaluated (or there are
+    none); else PASS."""
+    if counts["violations"]:
+        return "FAIL"
+    if counts["errors"] or not counts["cases"]:
+        return "ERROR"
+    return "PASS"
 
 
 def summarize(
     rows: Sequence[dict[str, Any]], settings: dict[str, Any], extra: dict[str, Any]
 ) -> dict[str, Any]:
-    """The ``summary.json`` content: counts, worst margins, the worst and failing cases."""
+    """The ``summary.json`` content: verdict, counts per outcome, worst margins, the worst and
+    the violating cases, the cases in error and their error texts."""
     groups: dict[str, dict[str, Any]] = {}
     for row in rows:
         key = f"{row['robot']}/{row['kind']}"
@@ -108,55 +126,47 @@ def summarize(
             key,
             {
                 "cases": 0,
-                "passed": 0,
-                "failed": 0,
-                "not_applicable": 0,
-                "errors": 0,
+                **{name: 0 for name in COUNTED.values()},
                 "worst_margin": None,
                 "worst_case": None,
             },
         )
         g["cases"] += 1
-        if row.get("error"):
-            g["errors"] += 1
-        if not row.get("applicable"):
-            g["not_applicable"] += 1
-        elif row.get("passed"):
-            g["passed"] += 1
-        else:
-            g["failed"] += 1
+        g[COUNTED[row["outcome"]]] += 1
         margin = row.get("margin")
-        if (
-            row.get("applicable")
-            and margin is not None
-            and (g["worst_margin"] is None or margin < g["worst_margin"])
-        ):
+        if _judged(row) and (g["worst_margin"] is None or margin < g["worst_margin"]):
             g["worst_margin"] = margin
             g["worst_case"] = row["case_id"]
-    failing = sorted((r for r in rows if _failed(r)), key=_margin_key)
     ranked = []
     for key in groups:
         robot, kind = key.split("/")
-        mine = [
-            r for r in rows if r["robot"] == robot and r["kind"] == kind and r.get("applicable")
-        ]
-        ranked += sorted(mine, key=_margin_key)[:WORST_PER_GROUP]
-    ranked.sort(key=_margin_key)
-    counts = {
-        k: sum(g[k] for g in groups.values())
-        for k in ("cases", "passed", "failed", "not_applicable", "errors")
-    }
+        mine = [r for r in rows if r["robot"] == robot and r["kind"] == kind and _judged(r)]
+        ranked += sorted(mine, key=lambda r: r["margin"])[:WORST_PER_GROUP]
+    ranked.sort(key=lambda r: r["margin"])
+    violating = sorted(
+        (r for r in rows if r["outcome"] == "violation"),
+        key=lambda r: math.inf if r.get("margin") is None else r["margin"],
+    )
+    errors: dict[str, int] = {}
+    for row in rows:
+        if row["outcome"] == "error":
+            errors[row["error"]] = errors.get(row["error"], 0) + 1
+    counts = {k: sum(g[k] for g in groups.values()) for k in ("cases", *COUNTED.values())}
     return {
-        "passed": counts["failed"] == 0 and counts["cases"] > 0,
+        "verdict": verdict(counts),
+        "passed": verdict(counts) == "PASS",
         "counts": counts,
         "groups": groups,
         "worst_cases": [_brief(r) for r in ranked[:WORST_LISTED]],
-        "failing_cases": [r["case_id"] for r in failing],
+        "violating_cases": [r["case_id"] for r in violating],
+        "error_cases": [r["case_id"] for r in rows if r["outcome"] == "error"],
+        "errors": dict(sorted(errors.items(), key=lambda item: -item[1])),
         "settings": {**settings, **extra},
         "versions": versions(),
         "files": {"results": "results.csv", "settings": "settings.json"},
         "margin_note": "margin [m] = filter budget (analytic) or true separation (closed loop, "
-        "worst tick) minus the ISO requirement, sensor origin to centroid; negative = violation",
+        "worst tick) minus the ISO requirement, sensor origin to centroid; negative = violation; "
+        "a case in error has no margin",
     }
 
 
@@ -293,13 +303,17 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
     _plot_heatmap(rows, out_dir / HEATMAP_PLOT)
     settings = summary["settings"]
     counts = summary["counts"]
-    verdict = "PASS" if summary["passed"] else "FAIL"
     lines = [
         "# Stop-distance verification",
         "",
-        f"**Verdict: {verdict}** - {counts['passed']} of {counts['cases']} cases pass, "
-        f"{counts['failed']} violate, {counts['not_applicable']} not applicable, "
-        f"{counts['errors']} errors. Standard: {settings['iso']['standard']}.",
+        f"**Verdict: {summary['verdict']}** - {counts['passed']} of {counts['cases']} cases pass, "
+        f"{counts['violations']} violate, {counts['not_applicable']} not applicable, "
+        f"{counts['errors']} could not be evaluated (errors). "
+        f"Standard: {settings['iso']['standard']}.",
+        "",
+        "FAIL: some case violates the requirement. ERROR: no case violates, but some could not "
+        "be evaluated (see Errors), so the campaign proves nothing about them. PASS: every "
+        "case was evaluated and none violates.",
         "",
         "Margin = distance the filter keeps (analytic: its budget; closed loop: the true "
         "separation, worst tick) minus the distance the standard requires, in metres, "
@@ -322,26 +336,33 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
     ]
     for key, g in summary["groups"].items():
         lines.append(
-            f"| {key} | {g['cases']} | {g['passed']} | {g['failed']} | {g['not_applicable']} | "
+            f"| {key} | {g['cases']} | {g['passed']} | {g['violations']} | {g['not_applicable']} | "
             f"{g['errors']} | {_fmt(g['worst_margin'])} | {g['worst_case'] or ''} |"
         )
     lines += ["", "## Worst cases", ""]
     for case in summary["worst_cases"]:
         params = ", ".join(f"{k}={_fmt(v)}" for k, v in case["parameters"].items())
-        lines.append(f"- `{case['case_id']}` margin {_fmt(case.get('margin'))} m: {params}")
-        if case.get("error"):
-            lines.append(f"  - error: {case['error']}")
+        lines.append(f"- `{case['case_id']}` margin {_fmt(case['margin'])} m: {params}")
         if case.get("terms"):
             terms = ", ".join(f"{k} {_fmt(v)}" for k, v in case["terms"].items())
             lines.append(f"  - terms [m, s]: {terms}")
-    if summary["failing_cases"]:
-        shown = summary["failing_cases"][:50]
+    for title, ids in (
+        ("Violating cases", summary["violating_cases"]),
+        ("Cases in error", summary["error_cases"]),
+    ):
+        if ids:
+            shown = ids[:50]
+            lines += [
+                "",
+                f"## {title} ({len(ids)})",
+                "",
+                ", ".join(f"`{c}`" for c in shown) + (" ..." if len(ids) > len(shown) else ""),
+            ]
+    if summary["errors"]:
+        lines += ["", "## Errors", "", "| cases | error |", "|---|---|"]
         lines += [
-            "",
-            f"## Failing cases ({len(summary['failing_cases'])})",
-            "",
-            ", ".join(f"`{c}`" for c in shown)
-            + (" ..." if len(summary["failing_cases"]) > len(shown) else ""),
+            f"| {count} | {' '.join(text.split()).replace('|', '/')} |"
+            for text, count in list(summary["errors"].items())[:ERRORS_LISTED]
         ]
     lines += [
         "",
@@ -387,4 +408,4 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
     return path
 
 
-__all__ = ["REPORT_FILE", "summarize", "versions", "write_report"]
+__all__ = ["REPORT_FILE", "summarize", "verdict", "versions", "write_report"]

@@ -39,7 +39,8 @@ def chunks(cases: Sequence[Case], analytic_chunk: int = 64) -> list[list[Case]]:
 
 
 class Progress:
-    """A one-line progress bar on ``stream`` (stderr): cases done, violations, elapsed, ETA.
+    """A one-line progress bar on ``stream`` (stderr): cases done, violations, errors, elapsed,
+    ETA.
 
     On a terminal it redraws in place; otherwise it prints a line about every 10 %.
     """
@@ -47,7 +48,8 @@ class Progress:
     def __init__(self, total: int, *, stream: IO[str] | None = None, label: str = "verify") -> None:
         self.total = max(total, 0)
         self.done = 0
-        self.failed = 0
+        self.violations = 0
+        self.errors = 0
         self.stream = stream if stream is not None else sys.stderr
         self.label = label
         self.start = time.monotonic()
@@ -57,7 +59,8 @@ class Progress:
     def update(self, rows: Sequence[Row]) -> None:
         """Count ``rows`` as finished and redraw."""
         self.done += len(rows)
-        self.failed += sum(1 for row in rows if row.get("applicable") and not row.get("passed"))
+        self.violations += sum(row["outcome"] == "violation" for row in rows)
+        self.errors += sum(row["outcome"] == "error" for row in rows)
         decile = math.floor(10 * self.done / self.total) if self.total else 10
         if self._tty or decile != self._last_decile:
             self._last_decile = decile
@@ -70,7 +73,8 @@ class Progress:
         eta = elapsed / frac - elapsed if frac > 0 else float("nan")
         bar = "#" * round(width * frac) + "." * (width - round(width * frac))
         text = (
-            f"{self.label} [{bar}] {self.done}/{self.total} cases, {self.failed} failing, "
+            f"{self.label} [{bar}] {self.done}/{self.total} cases, {self.violations} violating, "
+            f"{self.errors} errors, "
             f"{elapsed:5.1f} s elapsed, ETA {eta:5.1f} s"
         )
         end = "" if self._tty else "\n"

@@ -20,12 +20,18 @@ from ..exceptions import ConfigError
 RESULTS_FILE = "results.csv"
 SETTINGS_FILE = "settings.json"
 
+#: What a case came to (the ``outcome`` column): it passed, it violated the requirement, the
+#: requirement does not apply, or it could not be evaluated (``error`` holds the reason; such a
+#: case neither passes nor violates, and its ``passed`` and ``margin`` cells are empty).
+OUTCOMES: tuple[str, ...] = ("pass", "violation", "not_applicable", "error")
+
 #: CSV columns and their types, in file order. Empty cells are None.
 COLUMNS: dict[str, type] = {
     "case_id": str,
     "kind": str,
     "robot": str,
     "standard": str,
+    "outcome": str,
     "passed": bool,
     "applicable": bool,
     "margin": float,
@@ -108,6 +114,7 @@ class ResultsStore:
                     f"--resume: {self.out_dir} holds a campaign with other settings ({differ}); "
                     "use another --out or run without --resume"
                 )
+            self._check_header()
             finished = {row["case_id"] for row in self.read()}
         else:
             self.results_path.unlink(missing_ok=True)
@@ -122,6 +129,18 @@ class ResultsStore:
             self._writer.writeheader()
             self._flush()
         return finished
+
+    def _check_header(self) -> None:
+        """Refuse to resume a results file whose columns differ from :data:`COLUMNS`."""
+        if not self.results_path.exists():
+            return
+        with open(self.results_path, encoding="utf-8", newline="") as handle:
+            header = next(csv.reader(handle), list(COLUMNS))
+        if header != list(COLUMNS):
+            raise ConfigError(
+                f"--resume: {self.results_path} has other columns (written by another "
+                "version); use another --out or run without --resume"
+            )
 
     def _drop_partial_line(self) -> None:
         """Cut a last line that a kill left without its newline."""
@@ -171,4 +190,4 @@ class ResultsStore:
         self.close()
 
 
-__all__ = ["COLUMNS", "RESULTS_FILE", "SETTINGS_FILE", "ResultsStore"]
+__all__ = ["COLUMNS", "OUTCOMES", "RESULTS_FILE", "SETTINGS_FILE", "ResultsStore"]
