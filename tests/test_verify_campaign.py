@@ -6,7 +6,12 @@ exercised in test_verify_closed_loop.py.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import signal
+import sys
+import time
 
 import pytest
 
@@ -366,3 +371,78 @@ def test_resume_refuses_a_results_file_with_other_columns(tmp_path):
     (out / "results.csv").write_text("\n".join(old) + "\n", encoding="utf-8")
     with pytest.raises(ConfigError, match="other columns"):
         run_campaign(targets, iso, out, sweep=ANALYTIC, resume=True, report=False)
+
+
+def _verify_process(config, out, cases, workers):
+    """``safety-filter verify`` in a new session (its own process group)."""
+    import subprocess
+    import sys
+
+    argv = [sys.executable, "-m", "safety_filter.cli", "verify", "--config", str(config)]
+    argv += ["--quick", "--cases", str(cases), "--workers", str(workers), "--out", str(out)]
+    return subprocess.Popen(
+        argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+
+
+def _descendants(pid: int) -> set[int]:
+    """Live (not zombie) descendants of ``pid``, from /proc."""
+    parents: dict[int, int] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", encoding="utf-8") as handle:
+                    fields = handle.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z":
+                parents[int(entry)] = int(fields[1])
+    found: set[int] = set()
+    frontier = {pid}
+    while frontier:
+        frontier = {child for child, parent in parents.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", encoding="utf-8") as handle:
+            return handle.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _rows_on_disk(out) -> list[dict]:
+    return ResultsStore(out).read() if (out / "results.csv").exists() else []
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_workers_end_when_the_campaign_process_is_killed(tmp_path, sig):
+    """Kill a real ``safety-filter verify`` with two workers mid-campaign: its worker processes
+    and the resource tracker are gone within a few seconds."""
+    _, config = _targets(tmp_path)
+    out = tmp_path / "out"
+    process = _verify_process(config, out, cases=8, workers=2)
+    try:
+        deadline = time.monotonic() + 120.0
+        children: set[int] = set()
+        while time.monotonic() < deadline and process.poll() is None:
+            children = _descendants(process.pid)
+            if len(children) >= 3 and _rows_on_disk(out):  # 2 workers, the resource tracker
+                break
+            time.sleep(0.05)
+        assert process.poll() is None, "the campaign ended before the kill"
+        assert len(children) >= 3, children
+        process.send_signal(sig)
+        assert process.wait(timeout=30) == -sig  # killed mid-campaign, not finished
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and any(_alive(pid) for pid in children):
+            time.sleep(0.05)
+        assert not [pid for pid in children if _alive(pid)]
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)  # whatever of this test is left
+        process.wait(timeout=30)
+    assert len(_rows_on_disk(out)) < 60 + 8

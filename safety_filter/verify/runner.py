@@ -1,21 +1,32 @@
 """Run a campaign's cases: in this process, on a local process pool, or on Dask distributed.
 
 Cases travel in chunks (many cheap analytic cases per task, one closed-loop case per task); each
-finished chunk's rows go straight to ``on_rows`` (the results file), in completion order.
+finished chunk's rows go straight to ``on_rows`` (the results file), in completion order. Local
+workers end when the campaign's process dies, however it dies (:func:`_end_with_parent`).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import IO, Any
 
-from ..exceptions import ConfigError, MissingDependencyError
+from ..exceptions import ConfigError, MissingDependencyError, SafetyFilterError
 from .cases import Case
+
+#: How often a worker checks that the campaign's process is alive [s].
+PARENT_POLL = 0.2
+#: prctl(2) option: the signal a process gets when its parent dies (Linux).
+PR_SET_PDEATHSIG = 1
 
 Row = dict[str, Any]
 Evaluate = Callable[[Sequence[Case], Any], list[Row]]
@@ -93,11 +104,33 @@ def _serial(tasks: list[list[Case]], evaluate: Evaluate, context: Any) -> Iterat
         yield evaluate(task, context)
 
 
+def _end_with_parent(parent: int) -> None:
+    """Worker initializer: end this worker as soon as the campaign's process ``parent`` dies,
+    however it dies (SIGKILL included), so that no worker outlives it. On Linux the kernel kills
+    the worker at once (prctl PR_SET_PDEATHSIG); everywhere, a daemon thread checks every
+    PARENT_POLL s that the worker's parent is still ``parent``."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="verify-parent-watch", daemon=True).start()
+
+
 def _local_pool(
     tasks: list[list[Case]], evaluate: Evaluate, context: Any, workers: int
 ) -> Iterator[list[Row]]:
     # "spawn": workers start clean (no forked solver or thread state), the same on every OS.
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    executor = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=get_context("spawn"),
+        initializer=_end_with_parent,
+        initargs=(os.getpid(),),
+    )
     try:
         pending: set[Future] = set()
         queue = iter(tasks)
@@ -109,7 +142,14 @@ def _local_pool(
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                yield future.result()
+                try:
+                    rows = future.result()
+                except BrokenProcessPool as err:
+                    raise SafetyFilterError(
+                        f"a worker process died ({err}); the finished cases are in the results "
+                        "file: run again with --resume"
+                    ) from err
+                yield rows
                 task = next(queue, None)
                 if task is not None:
                     pending.add(executor.submit(evaluate, task, context))
