@@ -213,48 +213,33 @@ def test_cli_input_errors_exit_2(tmp_path, capsys):
 
 
 def test_killed_cli_campaign_resumes_without_redoing_cases(tmp_path, monkeypatch):
-    """SIGKILL a real ``safety-filter verify`` once some closed-loop rows are on disk, then
-    resume: the finished cases are not computed again and the campaign completes."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
+    """SIGKILL a real ``safety-filter verify`` while it runs, once some closed-loop rows are on
+    disk (each finished case is flushed as it finishes), then resume: the finished cases are not
+    computed again and the campaign completes."""
     (targets, iso), config = _targets(tmp_path)
     out = tmp_path / "out"
-    argv = [
-        sys.executable,
-        "-m",
-        "safety_filter.cli",
-        "verify",
-        "--config",
-        str(config),
-        "--quick",
-        "--cases",
-        "3",
-        "--workers",
-        "1",
-        "--out",
-        str(out),
-    ]
-    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = _verify_process(config, out, cases=3, workers=1)
     try:
         deadline = time.monotonic() + 120.0
         while time.monotonic() < deadline and process.poll() is None:
-            rows = ResultsStore(out).read() if (out / "results.csv").exists() else []
-            if sum(row["kind"] == "closed_loop" for row in rows) >= 1:
+            if sum(row["kind"] == "closed_loop" for row in _rows_on_disk(out)) >= 1:
                 break
             time.sleep(0.05)
-    finally:
+        assert process.poll() is None, "the campaign ended before the kill"
         process.send_signal(signal.SIGKILL)
+        assert process.wait(timeout=30) == -signal.SIGKILL  # the kill landed mid-campaign
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
         process.wait(timeout=30)
+    assert not (out / "summary.json").exists()
     finished = {row["case_id"] for row in ResultsStore(out).read()}
     assert any(c.startswith("c-") for c in finished)
     seen = _record_evaluations(monkeypatch)
     sweep = SweepSettings.quick(closed_loop=3)
     result = run_campaign(targets, iso, out, sweep=sweep, resume=True, report=False)
     assert finished.isdisjoint(seen)
-    assert result.computed == len(seen) == len(result.rows) - len(finished)
+    assert 0 < result.computed == len(seen) == len(result.rows) - len(finished)
     assert len({row["case_id"] for row in result.rows}) == len(result.rows)
 
 
