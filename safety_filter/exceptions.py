@@ -27,13 +27,17 @@ class ConfigError(SafetyFilterError, ValueError):
 
 
 class MissingDependencyError(SafetyFilterError, ImportError):
-    """An optional dependency is needed; the message names the extra to install."""
+    """A package is needed and cannot be imported; the message names the extra that installs
+    it, or (``extra`` None, a dependency of safety-filter itself) says to reinstall it."""
 
-    def __init__(self, package: str, extra: str, purpose: str = "") -> None:
+    def __init__(self, package: str, extra: str | None, purpose: str = "") -> None:
         what = f" for {purpose}" if purpose else ""
-        super().__init__(
-            f"{package} is required{what}: install it with pip install 'safety-filter[{extra}]'"
+        how = (
+            f"install it with pip install 'safety-filter[{extra}]'"
+            if extra is not None
+            else f"it is a dependency of safety-filter: reinstall it with pip install '{package}'"
         )
+        super().__init__(f"{package} is required{what}: {how}")
         self.package = package
         self.extra = extra
 

@@ -61,11 +61,21 @@ def test_backends_agree_on_u0(name, problems):
     assert worst <= backend.tolerance, f"{name}: max |u0 - ref| = {worst:.2e}"
 
 
-def test_unknown_and_missing_backends():
-    with pytest.raises(ConfigError):
-        make_backend("simplex")
-    with pytest.raises(MissingDependencyError, match="solvers"):
-        make_backend("qpsolvers:notasolver")
+def test_unknown_and_missing_backends(monkeypatch):
+    from safety_filter import solvers
+
+    for name in ("simplex", "qpsolvers:notasolver", "casadi:notaplugin"):
+        with pytest.raises(ConfigError, match=r"unknown solver.*available: .*daqp"):
+            make_backend(name)
+    monkeypatch.delitem(solvers._FACTORIES, "qpsolvers:clarabel", raising=False)
+    with pytest.raises(MissingDependencyError, match=r"safety-filter\[solvers\]"):
+        make_backend("qpsolvers:clarabel")  # a solver of the extra
+    # daqp is a dependency of safety-filter, not of an extra: a broken install says so.
+    monkeypatch.delitem(solvers._FACTORIES, "daqp")
+    monkeypatch.setitem(solvers._BROKEN, "daqp", "No module named 'daqp'")
+    with pytest.raises(MissingDependencyError) as err:
+        make_backend("daqp")
+    assert "dependency of safety-filter" in str(err.value) and "[" not in str(err.value)
 
 
 def _infeasible() -> QPProblem:
@@ -117,3 +127,23 @@ def test_problems_round_trip_through_npz(tmp_path):
     assert len(again) == len(problems)
     np.testing.assert_array_equal(again[-1].G, problems[-1].G)
     np.testing.assert_array_equal(again[-1].pattern, problems[-1].pattern)
+
+
+def test_casadi_osqp_takes_the_iteration_limit():
+    from safety_filter.solvers import available_solvers
+
+    if "casadi:osqp" not in available_solvers():
+        pytest.skip("casadi has no osqp plugin here")
+    # min |x - (5, 5)|^2 / 2 subject to x1 + x2 <= 1: OSQP needs more than one iteration.
+    problem = QPProblem(
+        np.eye(2),
+        np.array([-5.0, -5.0]),
+        np.array([[1.0, 1.0]]),
+        np.array([1.0]),
+        np.full(2, -10.0),
+        np.full(2, 10.0),
+    )
+    assert make_backend("casadi:osqp").solve(problem).status is SolveStatus.SOLVED
+    capped = make_backend("casadi:osqp", max_iterations=1).solve(problem)
+    assert capped.raw_status == "maximum iterations reached"
+    assert make_backend("casadi:osqp").max_iterations == 4000

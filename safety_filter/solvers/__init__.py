@@ -12,8 +12,11 @@ The interface every backend implements (:class:`~.base.Backend`)::
     result.x, result.status (SolveStatus), result.iterations, result.solve_time [s],
     result.setup_time [s], result.solver, result.raw_status, result.extras
 
-``solve`` sets itself up on first use or when the shape changes. A backend whose package is
-missing raises :class:`~safety_filter.exceptions.MissingDependencyError` naming the extra.
+``solve`` sets itself up on first use or when the shape changes. daqp, osqp, qpsolvers and casadi
+are dependencies of safety-filter; a qpsolvers solver of the ``solvers`` extra that is missing
+raises :class:`~safety_filter.exceptions.MissingDependencyError` naming the extra, a backend
+whose package cannot be imported (a broken installation) one that says to reinstall it, and an
+unknown name :class:`~safety_filter.exceptions.ConfigError` listing the available ones.
 """
 
 from __future__ import annotations
@@ -41,47 +44,43 @@ TOLERANCES: dict[str, float] = {
 }
 DEFAULT_TOLERANCE = 1e-4
 
+#: qpsolvers solvers that the ``solvers`` extra installs.
+EXTRA_SOLVERS: tuple[str, ...] = ("clarabel", "quadprog", "piqp", "proxqp")
+
 _FACTORIES: dict[str, Callable[..., Backend]] = {}
-_MISSING: dict[str, str] = {}
+#: Backend families whose package could not be imported, with the import error.
+_BROKEN: dict[str, str] = {}
 
 try:
-    from .daqp_ import DaqpBackend, daqp
-
-    if daqp is None:
-        raise ImportError("daqp")
+    from .daqp_ import DaqpBackend
+except ImportError as _err:  # pragma: no cover - a broken installation
+    _BROKEN["daqp"] = str(_err)
+else:
     _FACTORIES["daqp"] = DaqpBackend
-except ImportError:  # pragma: no cover - depends on the installation
-    _MISSING["daqp"] = "daqp"
 
 try:
-    from .osqp_ import OsqpBackend, osqp
-
-    if osqp is None:
-        raise ImportError("osqp")
+    from .osqp_ import OsqpBackend
+except ImportError as _err:  # pragma: no cover
+    _BROKEN["osqp"] = str(_err)
+else:
     _FACTORIES["osqp"] = OsqpBackend
-except ImportError:  # pragma: no cover
-    _MISSING["osqp"] = "osqp"
 
 try:
     from .qpsolvers_ import QpsolversBackend, qpsolvers
-
-    if qpsolvers is None:
-        raise ImportError("qpsolvers")
+except ImportError as _err:  # pragma: no cover
+    _BROKEN["qpsolvers"] = str(_err)
+else:
     for _name in qpsolvers.available_solvers:
         _FACTORIES[f"qpsolvers:{_name}"] = lambda _s=_name, **kw: QpsolversBackend(_s, **kw)
-except ImportError:  # pragma: no cover
-    _MISSING["qpsolvers:*"] = "qpsolvers"
 
 try:
     from .casadi_ import PLUGINS, CasadiBackend, casadi
-
-    if casadi is None:
-        raise ImportError("casadi")
+except ImportError as _err:  # pragma: no cover
+    _BROKEN["casadi"] = str(_err)
+else:
     for _plugin in PLUGINS:
         if casadi.has_conic(_plugin):
             _FACTORIES[f"casadi:{_plugin}"] = lambda _p=_plugin, **kw: CasadiBackend(_p, **kw)
-except ImportError:  # pragma: no cover
-    _MISSING["casadi:*"] = "casadi"
 
 
 def available_solvers() -> list[str]:
@@ -95,17 +94,17 @@ def make_backend(name: str, **settings) -> Backend:
         backend = _FACTORIES[name](**settings)
         backend.tolerance = TOLERANCES.get(name, DEFAULT_TOLERANCE)
         return backend
-    family = name.split(":")[0]
-    for key, package in _MISSING.items():
-        if key == name or key == f"{family}:*":
-            raise MissingDependencyError(package, "solvers", f"the {name} backend")
-    if family == "qpsolvers":
-        raise MissingDependencyError(name.split(":", 1)[-1], "solvers", f"the {name} backend")
+    family, _, solver = name.partition(":")
+    if family in _BROKEN:
+        raise MissingDependencyError(family, None, f"the {name} backend ({_BROKEN[family]})")
+    if family == "qpsolvers" and solver in EXTRA_SOLVERS:
+        raise MissingDependencyError(solver, "solvers", f"the {name} backend")
     raise ConfigError(f"unknown solver {name!r}; available: {', '.join(available_solvers())}")
 
 
 __all__ = [
     "DEFAULT_TOLERANCE",
+    "EXTRA_SOLVERS",
     "TOLERANCES",
     "Backend",
     "SolveResult",

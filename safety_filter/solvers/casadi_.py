@@ -10,22 +10,22 @@ from __future__ import annotations
 
 import time
 
+import casadi
 import numpy as np
 
-from ..exceptions import MissingDependencyError
+from ..exceptions import ConfigError
 from ..qp_problem import QPProblem
 from .base import Backend, SolveResult, SolveStatus
 
-try:
-    import casadi
-except ImportError:  # pragma: no cover - optional dependency
-    casadi = None
-
 PLUGINS = ("daqp", "osqp", "qpoases")
+#: Iteration limit of each plugin when none is given (ADMM needs more iterations).
+DEFAULT_ITERATIONS = {"daqp": 1000, "osqp": 4000, "qpoases": 1000}
 _INF = 1e30
 
 
 def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict:
+    """The plugin's options. casadi's OSQP takes no time limit: like every backend's, a later
+    answer is reported as TIME_LIMIT (:meth:`Backend._finish`)."""
     common = {"error_on_fail": False}
     if plugin == "osqp":
         return {
@@ -35,7 +35,7 @@ def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict
                 "eps_abs": 1e-6,
                 "eps_rel": 1e-6,
                 "polish": True,
-                "max_iter": 4000,
+                "max_iter": max_iterations,
             },
         }
     if plugin == "qpoases":
@@ -54,12 +54,13 @@ class CasadiBackend(Backend):
     """casadi conic with ``plugin``."""
 
     def __init__(
-        self, plugin: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+        self, plugin: str, *, time_limit: float = 0.02, max_iterations: int | None = None
     ) -> None:
-        if casadi is None:
-            raise MissingDependencyError("casadi", "solvers", "the casadi backends")
+        """``max_iterations`` None: the plugin's :data:`DEFAULT_ITERATIONS`."""
         if plugin not in PLUGINS or not casadi.has_conic(plugin):
-            raise MissingDependencyError(f"casadi plugin {plugin}", "solvers", f"casadi:{plugin}")
+            raise ConfigError(f"casadi:{plugin}: casadi has no conic plugin {plugin!r} here")
+        if max_iterations is None:
+            max_iterations = DEFAULT_ITERATIONS[plugin]
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.plugin = plugin
         self.name = f"casadi:{plugin}"

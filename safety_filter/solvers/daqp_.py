@@ -17,16 +17,12 @@ from __future__ import annotations
 
 import time
 
+import daqp
 import numpy as np
 from scipy.linalg import solve_triangular
 
 from ..qp_problem import QPProblem
 from .base import Backend, SolveResult, SolveStatus
-
-try:
-    import daqp
-except ImportError:  # pragma: no cover - optional dependency
-    daqp = None
 
 #: DAQP exit flags (https://darnstrom.github.io/daqp/parameters)
 _STATUS = {
@@ -50,10 +46,6 @@ class DaqpBackend(Backend):
     name = "daqp"
 
     def __init__(self, *, time_limit: float = 0.02, max_iterations: int = 1000) -> None:
-        if daqp is None:
-            from ..exceptions import MissingDependencyError
-
-            raise MissingDependencyError("daqp", "solvers", "the daqp backend")
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self._model = None
         self._shape: tuple[int, int] | None = None

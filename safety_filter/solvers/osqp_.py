@@ -11,16 +11,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import osqp
+import scipy.sparse as sparse
 
 from ..constraints.base import FILLER
 from ..qp_problem import QPProblem
 from .base import Backend, SolveResult, SolveStatus
-
-try:
-    import osqp
-    import scipy.sparse as sparse
-except ImportError:  # pragma: no cover - optional dependency
-    osqp = None
 
 _INF = 1e30
 
@@ -46,10 +42,6 @@ class OsqpBackend(Backend):
     def __init__(
         self, *, time_limit: float = 0.02, max_iterations: int = 4000, eps: float = 1e-6
     ) -> None:
-        if osqp is None:
-            from ..exceptions import MissingDependencyError
-
-            raise MissingDependencyError("osqp", "solvers", "the osqp backend")
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.eps = eps
         self._solver = None
@@ -116,7 +108,7 @@ class OsqpBackend(Backend):
         self._solver.update(q=problem.q, l=lower, u=upper, Ax=self._values(problem), **kwargs)
         if warm_start is not None:
             self._solver.warm_start(x=warm_start)
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)  # failures are statuses here
         elapsed = time.perf_counter() - start
         status = _status(result.info.status_val)
         return self._finish(

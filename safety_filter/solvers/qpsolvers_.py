@@ -8,14 +8,11 @@ from __future__ import annotations
 
 import time
 
-from ..exceptions import MissingDependencyError
+import qpsolvers
+
+from ..exceptions import ConfigError
 from ..qp_problem import QPProblem
 from .base import Backend, SolveResult, SolveStatus
-
-try:
-    import qpsolvers
-except ImportError:  # pragma: no cover - optional dependency
-    qpsolvers = None
 
 #: Accuracy settings passed to the solver (qpsolvers forwards them): ADMM needs tightening.
 SETTINGS = {
@@ -31,10 +28,8 @@ class QpsolversBackend(Backend):
     def __init__(
         self, solver: str, *, time_limit: float = 0.02, max_iterations: int = 1000
     ) -> None:
-        if qpsolvers is None:
-            raise MissingDependencyError("qpsolvers", "solvers", "the qpsolvers backends")
         if solver not in qpsolvers.available_solvers:
-            raise MissingDependencyError(solver, "solvers", f"the qpsolvers:{solver} backend")
+            raise ConfigError(f"qpsolvers:{solver}: qpsolvers has no solver {solver!r} installed")
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.solver = solver
         self.name = f"qpsolvers:{solver}"
