@@ -17,6 +17,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+#: A right-hand side h or upper bound ub at or above this bounds nothing (the filter's filler
+#: rows and open slack bounds); backends that know infinity may treat it as infinite.
+NO_BOUND: float = 1e6
+
 
 @dataclass
 class QPProblem:

@@ -17,10 +17,11 @@ from numpy.typing import NDArray
 
 from ..config import RobotProfile
 from ..proxemics.params import ProxemicParams
+from ..qp_problem import NO_BOUND
 
 #: Right-hand side of an always-true filler row ``0 . x <= FILLER`` (finite: every backend
-#: accepts it).
-FILLER: float = 1e6
+#: accepts it; the QP's "no bound", :data:`~safety_filter.qp_problem.NO_BOUND`).
+FILLER: float = NO_BOUND
 
 
 def default_blocks(horizon: int) -> tuple[int, ...]:

@@ -14,8 +14,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sparse
 
-from ..constraints.base import FILLER
-from ..qp_problem import QPProblem
+from ..qp_problem import NO_BOUND, QPProblem
 from .base import Backend, SolveResult, SolveStatus
 
 _INF = 1e30
@@ -91,7 +90,7 @@ class OsqpBackend(Backend):
         upper = np.concatenate([problem.h, problem.ub])
         # Filler rows and open slack bounds are "no bound": say so (finite 1e6 bounds would
         # enter OSQP's scaling and slow it down by orders of magnitude).
-        upper[upper >= FILLER] = _INF
+        upper[upper >= NO_BOUND] = _INF
         return lower, upper
 
     def solve(self, problem: QPProblem, warm_start=None) -> SolveResult:
