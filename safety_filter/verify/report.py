@@ -217,7 +217,8 @@ def _plot_speed(rows: Sequence[dict[str, Any]], path: Path) -> None:
         ax.set_ylabel("margin to the ISO requirement [m]")
         ax.set_title(f"{robot}: margin against robot speed")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:  # nothing to show when every case erred
+            ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -308,7 +309,7 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
         "",
         f"**Verdict: {summary['verdict']}** - {counts['passed']} of {counts['cases']} cases pass, "
         f"{counts['violations']} violate, {counts['not_applicable']} not applicable, "
-        f"{counts['errors']} could not be evaluated (errors). "
+        f"{counts['errors']} errors (cases that could not be evaluated). "
         f"Standard: {settings['iso']['standard']}.",
         "",
         "FAIL: some case violates the requirement. ERROR: no case violates, but some could not "
@@ -340,6 +341,8 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
             f"{g['errors']} | {_fmt(g['worst_margin'])} | {g['worst_case'] or ''} |"
         )
     lines += ["", "## Worst cases", ""]
+    if not summary["worst_cases"]:
+        lines.append("None: no case was evaluated.")
     for case in summary["worst_cases"]:
         params = ", ".join(f"{k}={_fmt(v)}" for k, v in case["parameters"].items())
         lines.append(f"- `{case['case_id']}` margin {_fmt(case['margin'])} m: {params}")
