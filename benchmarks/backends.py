@@ -167,7 +167,8 @@ def casadi_options(plugin: str, eps_abs: float | None) -> dict[str, Any]:
         if eps_abs is not None:
             options["terminationTolerance"] = eps_abs
     elif plugin == "osqp":
-        inner: dict[str, Any] = {"verbose": False, "polishing": True}
+        # casadi's OSQP option name ("polishing" is not recognised before casadi 3.8)
+        inner: dict[str, Any] = {"verbose": False, "polish": True}
         if eps_abs is not None:
             inner.update(eps_abs=eps_abs, eps_rel=0.0)
         options["osqp"] = inner
