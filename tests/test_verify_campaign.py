@@ -431,3 +431,24 @@ def test_workers_end_when_the_campaign_process_is_killed(tmp_path, sig):
             os.killpg(process.pid, signal.SIGKILL)  # whatever of this test is left
         process.wait(timeout=30)
     assert len(_rows_on_disk(out)) < 60 + 8
+
+
+@pytest.mark.parametrize(
+    ("module", "extra", "option"),
+    [
+        ("matplotlib", "plot", []),  # the report's plots
+        ("distributed", "distributed", ["--scheduler", "tcp://127.0.0.1:9"]),
+    ],
+)
+def test_a_missing_extra_stops_verify_before_the_first_case(
+    tmp_path, monkeypatch, capsys, module, extra, option
+):
+    seen = _record_evaluations(monkeypatch)
+    monkeypatch.setitem(sys.modules, module, None)  # its import fails
+    _, config = _targets(tmp_path)
+    out = tmp_path / "out"
+    argv = ["verify", "--config", str(config), "--quick", "--workers", "1", "--out", str(out)]
+    assert main([*argv, *option]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"safety-filter[{extra}]" in err
+    assert seen == [] and not (out / "results.csv").exists()

@@ -245,11 +245,15 @@ def run_campaign(
             (:class:`~.runner.Progress`); None: silent.
         extra_settings: recorded in the summary and report only (command line, workers, ...).
     """
-    from .report import summarize, write_report
-    from .runner import chunks, run_tasks
+    from .report import require_plotting, summarize, write_report
+    from .runner import chunks, require_distributed, run_tasks
 
     sweep = sweep or SweepSettings()
-    check_targets(targets)
+    check_targets(targets)  # everything a case needs, before the first case
+    if report:
+        require_plotting()
+    if scheduler is not None:
+        require_distributed()
     cases = build_cases(targets, iso, sweep, seed)
     record = settings_record(targets, iso, sweep, seed)
     context = Context(targets, iso)

@@ -170,6 +170,11 @@ def summarize(
     }
 
 
+def require_plotting() -> None:
+    """Raise MissingDependencyError (extra ``plot``) unless matplotlib can be imported."""
+    _pyplot()
+
+
 def _pyplot():
     try:
         import matplotlib
@@ -411,4 +416,4 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
     return path
 
 
-__all__ = ["REPORT_FILE", "summarize", "verdict", "versions", "write_report"]
+__all__ = ["REPORT_FILE", "require_plotting", "summarize", "verdict", "versions", "write_report"]

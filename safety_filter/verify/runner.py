@@ -157,13 +157,20 @@ def _local_pool(
         executor.shutdown(wait=True, cancel_futures=True)
 
 
+def require_distributed() -> None:
+    """Raise MissingDependencyError (extra ``distributed``) unless Dask distributed imports."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError as err:
+        raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
+
+
 def _dask(
     tasks: list[list[Case]], evaluate: Evaluate, context: Any, scheduler: Any
 ) -> Iterator[list[Row]]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError as err:
-        raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
+    require_distributed()
+    from distributed import Client, as_completed
+
     owns_client = not isinstance(scheduler, Client)
     if owns_client:
         try:
@@ -214,4 +221,4 @@ def run_tasks(
         on_rows(rows)
 
 
-__all__ = ["Progress", "chunks", "run_tasks"]
+__all__ = ["Progress", "chunks", "require_distributed", "run_tasks"]
