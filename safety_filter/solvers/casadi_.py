@@ -23,7 +23,7 @@ DEFAULT_ITERATIONS = {"daqp": 1000, "osqp": 4000, "qpoases": 1000}
 _INF = 1e30
 
 
-def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict:
+def _plugin_options(plugin: str, time_limit: float | None, max_iterations: int) -> dict:
     """The plugin's options. casadi's OSQP takes no time limit: like every backend's, a later
     answer is reported as TIME_LIMIT (:meth:`Backend._finish`)."""
     common = {"error_on_fail": False}
@@ -42,7 +42,7 @@ def _plugin_options(plugin: str, time_limit: float, max_iterations: int) -> dict
         return {
             **common,
             "printLevel": "none",
-            "CPUtime": time_limit,
+            **({} if time_limit is None else {"CPUtime": time_limit}),
             "nWSR": max_iterations,
             "sparse": False,
             "schur": False,
@@ -54,7 +54,7 @@ class CasadiBackend(Backend):
     """casadi conic with ``plugin``."""
 
     def __init__(
-        self, plugin: str, *, time_limit: float = 0.02, max_iterations: int | None = None
+        self, plugin: str, *, time_limit: float | None = 0.02, max_iterations: int | None = None
     ) -> None:
         """``max_iterations`` None: the plugin's :data:`DEFAULT_ITERATIONS`."""
         if plugin not in PLUGINS or not casadi.has_conic(plugin):

@@ -3,7 +3,7 @@
 The constraint matrix [G; I] keeps the structure given by ``problem.pattern`` (every entry that
 may be non-zero in some tick), so each tick only its values change (``update(Ax=...)``) and the
 KKT factorisation's symbolic part is reused. Polishing is on: without it OSQP's answers at these
-tolerances are off by ~1e-3 (BENCHMARKING.md).
+tolerances are off by ~1e-3 (docs/benchmarking.md section 4).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class OsqpBackend(Backend):
     name = "osqp"
 
     def __init__(
-        self, *, time_limit: float = 0.02, max_iterations: int = 4000, eps: float = 1e-6
+        self, *, time_limit: float | None = 0.02, max_iterations: int = 4000, eps: float = 1e-6
     ) -> None:
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.eps = eps
@@ -73,7 +73,7 @@ class OsqpBackend(Backend):
             eps_rel=self.eps,
             polishing=True,
             max_iter=self.max_iterations,
-            time_limit=self.time_limit,
+            time_limit=0.0 if self.time_limit is None else self.time_limit,  # 0: none
             warm_starting=True,
         )
         self._shape = (n, m)

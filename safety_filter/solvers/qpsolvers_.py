@@ -17,7 +17,8 @@ from .base import Backend, SolveResult, SolveStatus
 #: Accuracy settings passed to the solver (qpsolvers forwards them): ADMM needs tightening.
 SETTINGS = {
     "osqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "polishing": True, "max_iter": 20000},
-    # BENCHMARKING.md: ProxQP without its duality-gap check reported wrong answers as solved.
+    # ProxQP without its duality-gap check reported wrong answers as solved
+    # (docs/benchmarking.md section 4).
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "check_duality_gap": True},
 }
 
@@ -26,7 +27,7 @@ class QpsolversBackend(Backend):
     """``qpsolvers.solve_problem`` with the given solver, cold."""
 
     def __init__(
-        self, solver: str, *, time_limit: float = 0.02, max_iterations: int = 1000
+        self, solver: str, *, time_limit: float | None = 0.02, max_iterations: int = 1000
     ) -> None:
         if solver not in qpsolvers.available_solvers:
             raise ConfigError(f"qpsolvers:{solver}: qpsolvers has no solver {solver!r} installed")
