@@ -1,21 +1,32 @@
 """Run a campaign's cases: in this process, on a local process pool, or on Dask distributed.
 
 Cases travel in chunks (many cheap analytic cases per task, one closed-loop case per task); each
-finished chunk's rows go straight to ``on_rows`` (the results file), in completion order.
+finished chunk's rows go straight to ``on_rows`` (the results file), in completion order. Local
+workers end when the campaign's process dies, however it dies (:func:`_end_with_parent`).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import IO, Any
 
-from ..exceptions import ConfigError, MissingDependencyError
+from ..exceptions import ConfigError, MissingDependencyError, SafetyFilterError
 from .cases import Case
+
+#: How often a worker checks that the campaign's process is alive [s].
+PARENT_POLL = 0.2
+#: prctl(2) option: the signal a process gets when its parent dies (Linux).
+PR_SET_PDEATHSIG = 1
 
 Row = dict[str, Any]
 Evaluate = Callable[[Sequence[Case], Any], list[Row]]
@@ -39,7 +50,8 @@ def chunks(cases: Sequence[Case], analytic_chunk: int = 64) -> list[list[Case]]:
 
 
 class Progress:
-    """A one-line progress bar on ``stream`` (stderr): cases done, violations, elapsed, ETA.
+    """A one-line progress bar on ``stream`` (stderr): cases done, violations, errors, elapsed,
+    ETA.
 
     On a terminal it redraws in place; otherwise it prints a line about every 10 %.
     """
@@ -47,7 +59,8 @@ class Progress:
     def __init__(self, total: int, *, stream: IO[str] | None = None, label: str = "verify") -> None:
         self.total = max(total, 0)
         self.done = 0
-        self.failed = 0
+        self.violations = 0
+        self.errors = 0
         self.stream = stream if stream is not None else sys.stderr
         self.label = label
         self.start = time.monotonic()
@@ -57,7 +70,8 @@ class Progress:
     def update(self, rows: Sequence[Row]) -> None:
         """Count ``rows`` as finished and redraw."""
         self.done += len(rows)
-        self.failed += sum(1 for row in rows if row.get("applicable") and not row.get("passed"))
+        self.violations += sum(row["outcome"] == "violation" for row in rows)
+        self.errors += sum(row["outcome"] == "error" for row in rows)
         decile = math.floor(10 * self.done / self.total) if self.total else 10
         if self._tty or decile != self._last_decile:
             self._last_decile = decile
@@ -70,7 +84,8 @@ class Progress:
         eta = elapsed / frac - elapsed if frac > 0 else float("nan")
         bar = "#" * round(width * frac) + "." * (width - round(width * frac))
         text = (
-            f"{self.label} [{bar}] {self.done}/{self.total} cases, {self.failed} failing, "
+            f"{self.label} [{bar}] {self.done}/{self.total} cases, {self.violations} violating, "
+            f"{self.errors} errors, "
             f"{elapsed:5.1f} s elapsed, ETA {eta:5.1f} s"
         )
         end = "" if self._tty else "\n"
@@ -89,11 +104,33 @@ def _serial(tasks: list[list[Case]], evaluate: Evaluate, context: Any) -> Iterat
         yield evaluate(task, context)
 
 
+def _end_with_parent(parent: int) -> None:
+    """Worker initializer: end this worker as soon as the campaign's process ``parent`` dies,
+    however it dies (SIGKILL included), so that no worker outlives it. On Linux the kernel kills
+    the worker at once (prctl PR_SET_PDEATHSIG); everywhere, a daemon thread checks every
+    PARENT_POLL s that the worker's parent is still ``parent``."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="verify-parent-watch", daemon=True).start()
+
+
 def _local_pool(
     tasks: list[list[Case]], evaluate: Evaluate, context: Any, workers: int
 ) -> Iterator[list[Row]]:
     # "spawn": workers start clean (no forked solver or thread state), the same on every OS.
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    executor = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=get_context("spawn"),
+        initializer=_end_with_parent,
+        initargs=(os.getpid(),),
+    )
     try:
         pending: set[Future] = set()
         queue = iter(tasks)
@@ -105,7 +142,14 @@ def _local_pool(
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                yield future.result()
+                try:
+                    rows = future.result()
+                except BrokenProcessPool as err:
+                    raise SafetyFilterError(
+                        f"a worker process died ({err}); the finished cases are in the results "
+                        "file: run again with --resume"
+                    ) from err
+                yield rows
                 task = next(queue, None)
                 if task is not None:
                     pending.add(executor.submit(evaluate, task, context))
@@ -113,13 +157,20 @@ def _local_pool(
         executor.shutdown(wait=True, cancel_futures=True)
 
 
+def require_distributed() -> None:
+    """Raise MissingDependencyError (extra ``distributed``) unless Dask distributed imports."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError as err:
+        raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
+
+
 def _dask(
     tasks: list[list[Case]], evaluate: Evaluate, context: Any, scheduler: Any
 ) -> Iterator[list[Row]]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError as err:
-        raise MissingDependencyError("distributed", "distributed", "--scheduler (Dask)") from err
+    require_distributed()
+    from distributed import Client, as_completed
+
     owns_client = not isinstance(scheduler, Client)
     if owns_client:
         try:
@@ -170,4 +221,4 @@ def run_tasks(
         on_rows(rows)
 
 
-__all__ = ["Progress", "chunks", "run_tasks"]
+__all__ = ["Progress", "chunks", "require_distributed", "run_tasks"]
