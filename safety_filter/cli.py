@@ -22,6 +22,8 @@ COMMANDS: tuple[str, ...] = (
     "personalize",
     "verify",
     "run",
+    "ros",
+    "replay",
 )
 
 
