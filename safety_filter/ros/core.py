@@ -79,6 +79,11 @@ class NodeCore:
         self._stopped_at: float | None = None  # planner silent and the robot at rest since
         self._command_problem = ""
 
+    @property
+    def people(self) -> list[Person]:
+        """The latest usable people (odom frame)."""
+        return self._people[0] if self._people is not None else []
+
     # --- inputs (now: receive time [s] on the tick clock) ----------------------------------------
     def on_odometry(self, state: RobotState, now: float, frame_id: str, child_frame_id: str):
         """A new odometry message; refused (kept as the source's fault) in the wrong frames."""

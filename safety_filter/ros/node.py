@@ -1,0 +1,207 @@
+"""The rclpy layer: subscriptions and publishers around :class:`~.core.NodeCore`.
+
+Everything that decides lives in :mod:`.core` and :mod:`.outputs`; this module only moves
+messages. Receive times and the control timer use the steady clock (wall-clock jumps and
+simulated time do not change the timing rules). The safe command's TwistStamped header carries
+the nominal command's stamp (so its consumer can measure the input-to-output latency) and
+``base_frame_id``. Works with rclpy from apt (Humble, Jazzy) or from the pip wheels.
+"""
+
+from __future__ import annotations
+
+import time
+
+from ..exceptions import ConfigError, MissingDependencyError, SafetyFilterError
+from ..types import Command
+from . import convert, outputs
+from .core import NodeCore, TickOutput
+from .params import NODE_NAME, NodeParams
+
+
+def _import_ros():
+    """The ROS modules the node needs, with a one-line error naming what is missing."""
+    try:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        from geometry_msgs.msg import Twist, TwistStamped
+        from nav_msgs.msg import Odometry
+        from std_msgs.msg import String
+        from visualization_msgs.msg import Marker, MarkerArray
+    except ImportError as err:
+        raise MissingDependencyError(err.name or "rclpy", "ros", "the ROS 2 node") from err
+    try:
+        from people_msgs.msg import People
+    except ImportError as err:
+        raise SafetyFilterError(
+            "people_msgs is not installed: apt install ros-$ROS_DISTRO-people-msgs, or build "
+            "the definition shipped in safety_filter/ros/msg (README, 'Using it with ROS 2')"
+        ) from err
+    return rclpy, {
+        "DiagnosticArray": DiagnosticArray,
+        "DiagnosticStatus": DiagnosticStatus,
+        "KeyValue": KeyValue,
+        "Twist": Twist,
+        "TwistStamped": TwistStamped,
+        "Odometry": Odometry,
+        "String": String,
+        "Marker": Marker,
+        "MarkerArray": MarkerArray,
+        "People": People,
+    }
+
+
+def make_node(params: NodeParams):
+    """The rclpy node (rclpy must be initialised). Parameters given with ``--ros-args`` (``-p``,
+    ``--params-file``) override ``params``."""
+    rclpy, msgs = _import_ros()
+    from rclpy.clock import Clock
+    from rclpy.clock_type import ClockType
+    from rclpy.exceptions import ParameterException
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+
+    class SafetyFilterNode(Node):
+        """Nominal command, odometry, people in; safe command, state, diagnostics, zones out."""
+
+        def __init__(self) -> None:
+            super().__init__(NODE_NAME)
+            try:
+                declared = self.declare_parameters("", list(params.to_mapping().items()))
+            except ParameterException as err:
+                raise ConfigError(f"parameter: {err}") from err
+            self.params = NodeParams.from_mapping({p.name: p.value for p in declared})
+            p = self.params
+            self.core = NodeCore(p)
+            self._lookup = self._tf_lookup()
+            cmd_type = msgs["TwistStamped"] if p.enable_stamped_cmd_vel else msgs["Twist"]
+            self.cmd_out = self.create_publisher(cmd_type, p.cmd_vel_out_topic, 10)
+            self.state_out = self.create_publisher(msgs["String"], p.state_topic, 10)
+            self.diag_out = self.create_publisher(msgs["DiagnosticArray"], p.diagnostics_topic, 10)
+            self.zones_out = self.create_publisher(msgs["MarkerArray"], p.markers_topic, 10)
+            self.create_subscription(cmd_type, p.cmd_vel_in_topic, self._on_cmd, 10)
+            self.create_subscription(
+                msgs["Odometry"], p.odom_topic, self._on_odom, qos_profile_sensor_data
+            )
+            self.create_subscription(
+                msgs["People"], p.people_topic, self._on_people, qos_profile_sensor_data
+            )
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.timer = self.create_timer(p.period, self._tick, clock=steady)
+            self._shown = 0  # markers published last tick
+
+        def _tf_lookup(self):
+            try:
+                import tf2_ros
+            except ImportError:
+                self.get_logger().warning(
+                    "tf2_ros not available: people outside "
+                    f"{self.params.odom_frame_id!r} will be refused"
+                )
+                return None
+            self._tf_buffer = tf2_ros.Buffer()
+            self._tf_listener = tf2_ros.TransformListener(self._tf_buffer, self)
+            world = self.params.odom_frame_id
+
+            def lookup(frame: str, stamp: float):
+                try:
+                    tf = self._tf_buffer.lookup_transform(world, frame, rclpy.time.Time())
+                except tf2_ros.TransformException:
+                    return None
+                return convert.transform_of(tf.transform.translation, tf.transform.rotation)
+
+            return lookup
+
+        def _on_cmd(self, message) -> None:
+            self.core.on_command_message(message, time.monotonic())
+
+        def _on_odom(self, message) -> None:
+            self.core.on_odometry_message(message, time.monotonic())
+
+        def _on_people(self, message) -> None:
+            self.core.on_people_message(message, time.monotonic(), self._lookup)
+
+        def _tick(self) -> None:
+            out = self.core.tick(time.monotonic())
+            stamp = self.get_clock().now().to_msg()
+            if out.command is not None:
+                self.cmd_out.publish(self._command_message(out, stamp))
+            self.state_out.publish(msgs["String"](data=out.state_text))
+            self.diag_out.publish(self._diagnostics(out, stamp))
+            self.zones_out.publish(self._markers(out, stamp))
+
+        def _command_message(self, out: TickOutput, stamp):
+            if not self.params.enable_stamped_cmd_vel:
+                message = msgs["Twist"]()
+                convert.fill_twist(message, out.command)
+                return message
+            message = msgs["TwistStamped"]()
+            if out.stamp is not None:
+                sec = int(out.stamp // 1)
+                message.header.stamp.sec = sec
+                message.header.stamp.nanosec = round((out.stamp - sec) * 1e9) % 1_000_000_000
+            else:
+                message.header.stamp = stamp
+            message.header.frame_id = self.params.base_frame_id
+            convert.fill_twist(message.twist, out.command)
+            return message
+
+        def _diagnostics(self, out: TickOutput, stamp):
+            level, text, values = outputs.diagnostic_values(out)
+            status = msgs["DiagnosticStatus"](
+                level=bytes([level]), name=NODE_NAME, message=text, hardware_id=self.params.robot
+            )
+            status.values = [msgs["KeyValue"](key=k, value=v) for k, v in values]
+            array = msgs["DiagnosticArray"](status=[status])
+            array.header.stamp = stamp
+            return array
+
+        def _markers(self, out: TickOutput, stamp):
+            marker_type = msgs["Marker"]
+            array = msgs["MarkerArray"]()
+            clear = marker_type(action=marker_type.DELETEALL)
+            clear.header.frame_id = self.params.odom_frame_id
+            array.markers.append(clear)
+            phi = self.core.filter.params.phi
+            for index, ring in enumerate(outputs.zone_rings(out, self.core.people, phi)):
+                marker = marker_type(type=marker_type.CYLINDER, action=marker_type.ADD, id=index)
+                marker.header.frame_id = self.params.odom_frame_id
+                marker.header.stamp = stamp
+                marker.ns = f"{ring.person}/{ring.zone}"
+                marker.pose.position.x, marker.pose.position.y = ring.x, ring.y
+                marker.pose.orientation.w = 1.0
+                marker.scale.x = marker.scale.y = 2.0 * ring.radius
+                marker.scale.z = 0.02
+                marker.color.r, marker.color.g, marker.color.b, marker.color.a = ring.rgba
+                array.markers.append(marker)
+            return array
+
+    return SafetyFilterNode()
+
+
+def main(params: NodeParams, ros_args: list[str]) -> int:
+    """Run the node until interrupted (``safety-filter ros``); leaves the robot commanded to
+    stop (one zero command) when it ends."""
+    rclpy, _ = _import_ros()
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=["safety-filter", *ros_args])
+    node = None
+    try:
+        node = make_node(params)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            if rclpy.ok():
+                stop = node._command_message(
+                    TickOutput(Command.zero(), "stop", "node shutting down"),
+                    node.get_clock().now().to_msg(),
+                )
+                node.cmd_out.publish(stop)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+__all__ = ["main", "make_node"]
