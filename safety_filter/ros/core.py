@@ -226,13 +226,11 @@ def _at_rest(command: Command | None) -> bool:
     return command is None or max(abs(v) for v in command.as_tuple()) <= STOPPED
 
 
-def closest_person(result) -> tuple[object, float, float] | None:
-    """(id, distance [m], margin [m]) of the nearest considered person, or None."""
+def closest_person(result) -> dict | None:
+    """The filter's diagnostics entry of the nearest considered person (id, distance [m],
+    d_safety [m], margin [m], zone, ...), or None."""
     people = result.diagnostics["people"] if result is not None else []
-    if not people:
-        return None
-    near = min(people, key=lambda p: p["distance"])
-    return near["id"], near["distance"], near["margin"]
+    return min(people, key=lambda p: p["distance"]) if people else None
 
 
 def smallest_margin(result) -> float:

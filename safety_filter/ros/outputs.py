@@ -24,15 +24,19 @@ RINGS: tuple[tuple[str, int, tuple[float, float, float, float]], ...] = (
 def diagnostic_values(out: TickOutput) -> tuple[int, str, list[tuple[str, str]]]:
     """(level, message, key/value pairs) of the node's DiagnosticStatus for one tick.
 
-    Keys: status, reason, closest_person, closest_distance [m], smallest_margin [m],
-    solver_time [s], tick_time [s], input_age [s] (the planner command's age when used).
+    Keys: status, reason, closest_person, closest_distance [m], closest_d_safety [m] (their
+    safety distance), closest_zone, smallest_margin [m] (to any considered person's safety
+    requirement), solver_time [s], tick_time [s], input_age [s] (the planner command's age
+    when used).
     """
     values = [("status", out.status), ("reason", out.reason)]
     near = closest_person(out.result)
     margin = smallest_margin(out.result)
     values += [
-        ("closest_person", "" if near is None else str(near[0])),
-        ("closest_distance", "" if near is None else f"{near[1]:.3f}"),
+        ("closest_person", "" if near is None else str(near["id"])),
+        ("closest_distance", "" if near is None else f"{near['distance']:.3f}"),
+        ("closest_d_safety", "" if near is None else f"{near['d_safety']:.3f}"),
+        ("closest_zone", "" if near is None else near["zone"]),
         ("smallest_margin", "" if math.isinf(margin) else f"{margin:.3f}"),
     ]
     diagnostics = out.result.diagnostics if out.result is not None else {}
