@@ -3,6 +3,7 @@
 import math
 import re
 from importlib import resources
+from itertools import pairwise
 
 import pytest
 from ros_helpers import odometry, people, person, twist
@@ -180,7 +181,7 @@ def test_a_stale_source_stops_within_source_timeout(core, source, reason):
     stops = [o for t, o in outs if t >= stale[0]]
     assert all(o.status == "stop" for o in stops)
     speeds = [o.command.vx for o in stops]
-    assert all(b <= a + 1e-12 for a, b in zip(speeds, speeds[1:], strict=False))  # braking
+    assert all(b <= a + 1e-12 for a, b in pairwise(speeds))  # braking
     assert abs(speeds[-1]) < 1e-9
     assert run(core, 3.0, 3.2)[-1][1].status == "free"  # recovers when the source returns
 
