@@ -17,11 +17,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument("--params", type=Path, help="ROS 2 parameter YAML (ros__parameters)")
+    parser.add_argument(
+        "--build-people-msgs",
+        type=Path,
+        metavar="PREFIX",
+        help="build the vendored people_msgs into PREFIX (cmake, compiler, rosidl generators) "
+        "and print the environment to use it, instead of starting the node",
+    )
     parser.add_argument("ros_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.build_people_msgs is not None:
+        from ..ros.msgbuild import build_people_msgs, site_packages
+
+        prefix = build_people_msgs(args.build_people_msgs)
+        print(f"export PYTHONPATH={site_packages(prefix)}:$PYTHONPATH")
+        print(f"export LD_LIBRARY_PATH={prefix / 'lib'}:$LD_LIBRARY_PATH")
+        print(f"export AMENT_PREFIX_PATH={prefix}:$AMENT_PREFIX_PATH")
+        return 0
     from ..ros.node import main
     from ..ros.params import NodeParams
 

@@ -26,8 +26,8 @@ def diagnostic_values(out: TickOutput) -> tuple[int, str, list[tuple[str, str]]]
 
     Keys: status, reason, closest_person, closest_distance [m], closest_d_safety [m] (their
     safety distance), closest_zone, smallest_margin [m] (to any considered person's safety
-    requirement), solver_time [s], tick_time [s], input_age [s] (the planner command's age
-    when used).
+    requirement), people_considered, solver_time [s], tick_time [s], input_age [s] (the
+    planner command's age when used).
     """
     values = [("status", out.status), ("reason", out.reason)]
     near = closest_person(out.result)
@@ -38,6 +38,7 @@ def diagnostic_values(out: TickOutput) -> tuple[int, str, list[tuple[str, str]]]
         ("closest_d_safety", "" if near is None else f"{near['d_safety']:.3f}"),
         ("closest_zone", "" if near is None else near["zone"]),
         ("smallest_margin", "" if math.isinf(margin) else f"{margin:.3f}"),
+        ("people_considered", str(len(out.result.diagnostics["people"]) if out.result else 0)),
     ]
     diagnostics = out.result.diagnostics if out.result is not None else {}
     values += [
