@@ -1,7 +1,7 @@
 """Closed loop over real DDS: fake planner, tracker and base around the ``safety-filter ros``
 node, run by tests/test_ros_dds.py inside a network namespace (loopback only).
 
-Usage: ``python ros_dds_harness.py OUT_DIR`` -> OUT_DIR/result.json. Every time is on the
+Usage: ``python ros_dds_harness.py OUT_DIR [RUN ...]`` -> OUT_DIR/result.json. Every time is on the
 machine's monotonic clock (shared by the node's process) unless named wall.
 
 Run 1 (Twist, one person): free driving; stale odometry; stale tracks; planner silence; then
@@ -51,6 +51,7 @@ class World(Node):
         self.states: list[tuple[float, str]] = []
         self.diagnostics: dict = {}
         self.tick_times: list[float] = []
+        self.input_ages: list[float] = []  # the planner command's age at each tick [s]
         cmd_type = TwistStamped if stamped else Twist
         self.cmd_pub = self.create_publisher(cmd_type, "cmd_vel_nav", 10)
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
@@ -138,6 +139,8 @@ class World(Node):
         self.diagnostics = values
         if values.get("tick_time"):
             self.tick_times.append(float(values["tick_time"]))
+        if values.get("input_age"):
+            self.input_ages.append(float(values["input_age"]))
 
     # --- waiting ---------------------------------------------------------------------------------
     def spin_for(self, seconds: float) -> None:
@@ -296,11 +299,13 @@ def run_twenty_people(out: Path) -> dict:
     result: dict = {}
     try:
         world.nominal = 0.3
+        # 20 people standing 2.2-2.8 m to the sides, from 2 m behind to 1.8 m ahead of the
+        # robot (they keep that place: every one of them inside a public zone all the time)
         crowd = [
-            (f"p{i}", 1.5 + 0.7 * (i // 2), (2.2 + 0.3 * (i % 3)) * (1 if i % 2 else -1))
+            (f"p{i}", -2.0 + 0.2 * i, (2.2 + 0.3 * (i % 3)) * (1 if i % 2 else -1))
             for i in range(20)
         ]
-        world.people = lambda t: [(n, x, y, 0.0, 0.0, {}) for n, x, y in crowd]
+        world.people = lambda t: [(n, world.x + x, y, 0.0, 0.0, {}) for n, x, y in crowd]
         started = world.spin_until(lambda: len(world.outputs) > 5, 60.0)
         result["started"] = started is not None
         if started:
@@ -316,7 +321,9 @@ def run_twenty_people(out: Path) -> dict:
                 rate=len(window) / span,
                 latencies=[lat for _, _, lat in window],
                 tick_times=world.tick_times[ticks_first:],
+                input_ages=world.input_ages[ticks_first:],
                 people_considered=world.diagnostics.get("people_considered"),
+                final_diagnostics=dict(world.diagnostics),
                 statuses=sorted({s for _, s in world.states}),
             )
     finally:
@@ -325,11 +332,15 @@ def run_twenty_people(out: Path) -> dict:
     return result
 
 
+RUNS = {"one_person": run_one_person, "twenty_people": run_twenty_people}
+
+
 def main() -> int:
     out = Path(sys.argv[1])
     rclpy.init()
     try:
-        result = {"one_person": run_one_person(out), "twenty_people": run_twenty_people(out)}
+        runs = sys.argv[2:] or ["one_person", "twenty_people"]
+        result = {name: RUNS[name](out) for name in runs}
     finally:
         rclpy.try_shutdown()
     (out / "result.json").write_text(json.dumps(result))

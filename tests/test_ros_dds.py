@@ -130,9 +130,11 @@ def test_twenty_people_rate_and_latency(measured):
     assert run["rate"] > 0.75 / PERIOD
     latencies = np.array(run["latencies"])
     assert np.median(latencies) < PERIOD + 0.05  # fixed-rate node: about half a period
+    waits = np.array(run["input_ages"])  # command arrival to the tick that used it
     print(
-        f"\n20 people: {run['rate']:.1f} Hz, latency median {np.median(latencies) * 1e3:.1f} ms "
-        f"p99 {np.percentile(latencies, 99) * 1e3:.1f} ms, tick median "
-        f"{np.median(run['tick_times']) * 1e3:.2f} ms p99 "
+        f"\n20 people: {run['rate']:.1f} Hz; input-to-output latency median "
+        f"{np.median(latencies) * 1e3:.1f} ms, p99 {np.percentile(latencies, 99) * 1e3:.1f} ms; "
+        f"of it waiting for the tick median {np.median(waits) * 1e3:.1f} ms; tick median "
+        f"{np.median(run['tick_times']) * 1e3:.2f} ms, p99 "
         f"{np.percentile(run['tick_times'], 99) * 1e3:.2f} ms"
     )
