@@ -6,8 +6,9 @@ machine's monotonic clock (shared by the node's process) unless named wall.
 
 Run 1 (Twist, one person): free driving; stale odometry; stale tracks; planner silence; then
 an engaged person walks 4 m towards the robot at 0.8 m/s and stops, the planner driving at
-0.8 m/s towards them. Run 2 (TwistStamped, 20 people standing near the path): latency of each
-output message (its stamp is the input's) and output rate.
+0.8 m/s towards them. Run 2 (TwistStamped, 20 people standing near the path, the output
+remapped with --ros-args): latency of each output message (its stamp is the input's) and
+output rate.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ class World(Node):
     """The fake planner (20 Hz), tracker (20 Hz) and base (50 Hz, integrates the node's output
     exactly and publishes odometry)."""
 
-    def __init__(self, stamped: bool) -> None:
+    def __init__(self, stamped: bool, out_topic: str = "cmd_vel") -> None:
         super().__init__("world")
         self.stamped = stamped
         self.x = self.y = self.yaw = 0.0
@@ -56,7 +57,7 @@ class World(Node):
         self.cmd_pub = self.create_publisher(cmd_type, "cmd_vel_nav", 10)
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.people_pub = self.create_publisher(People, "people", 10)
-        self.create_subscription(cmd_type, "cmd_vel", self._on_out, 10)
+        self.create_subscription(cmd_type, out_topic, self._on_out, 10)
         self.create_subscription(String, "safety_filter_state", self._on_state, 10)
         self.create_subscription(DiagnosticArray, "diagnostics", self._on_diag, 10)
         self.create_timer(0.02, self._base)
@@ -161,7 +162,8 @@ class World(Node):
         return next((t for t, s in self.states if t >= since and s.startswith(prefix)), None)
 
 
-def start_node(out: Path, name: str, stamped: bool) -> subprocess.Popen:
+def start_node(out: Path, name: str, stamped: bool, *ros_args: str) -> subprocess.Popen:
+    """``safety-filter ros`` with the harness's timeouts; ``ros_args`` after ``--ros-args``."""
     params = out / f"{name}.yaml"
     params.write_text(
         "safety_filter:\n  ros__parameters:\n"
@@ -170,7 +172,8 @@ def start_node(out: Path, name: str, stamped: bool) -> subprocess.Popen:
     )
     log = (out / f"{name}.log").open("w")
     return subprocess.Popen(
-        [sys.executable, "-m", "safety_filter.cli", "ros", "--params", str(params)],
+        [sys.executable, "-m", "safety_filter.cli", "ros", "--params", str(params)]
+        + (["--ros-args", *ros_args] if ros_args else []),
         stdout=log,
         stderr=subprocess.STDOUT,
     )
@@ -294,8 +297,8 @@ def run_one_person(out: Path) -> dict:
 
 
 def run_twenty_people(out: Path) -> dict:
-    world = World(stamped=True)
-    node = start_node(out, "run2", stamped=True)
+    world = World(stamped=True, out_topic="cmd_vel_safe")
+    node = start_node(out, "run2", True, "-r", "cmd_vel:=cmd_vel_safe", "-p", "rate:=20.0")
     result: dict = {}
     try:
         world.nominal = 0.3

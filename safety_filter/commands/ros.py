@@ -13,7 +13,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Starts the rclpy node 'safety_filter': nominal command, odometry and people in; "
             "safe command, state, diagnostics and zone markers out, at a fixed rate. "
-            "Arguments after --ros-args go to ROS (remapping, logging)."
+            "Arguments after --ros-args go to ROS."
         ),
     )
     parser.add_argument("--params", type=Path, help="ROS 2 parameter YAML (ros__parameters)")
@@ -24,7 +24,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="build the vendored people_msgs into PREFIX (cmake, compiler, rosidl generators) "
         "and print the environment to use it, instead of starting the node",
     )
-    parser.add_argument("ros_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--ros-args",
+        dest="ros_args",
+        nargs=argparse.REMAINDER,
+        default=[],
+        help="everything after it goes to ROS (remapping -r, parameters -p, logging)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -41,4 +47,4 @@ def run(args: argparse.Namespace) -> int:
     from ..ros.params import NodeParams
 
     params = NodeParams.from_yaml(args.params) if args.params else NodeParams()
-    return main(params, list(args.ros_args))
+    return main(params, ["--ros-args", *args.ros_args] if args.ros_args else [])
