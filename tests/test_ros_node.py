@@ -1,7 +1,9 @@
 """The ROS node's logic without ROS: parameters, message conversion, timing rules, outputs."""
 
+import importlib.util
 import math
 import re
+import sys
 from importlib import resources
 from itertools import pairwise
 
@@ -266,3 +268,23 @@ def test_diagnostics_of_a_stale_stop():
     level, text, values = diagnostic_values(core.tick(0.05))
     assert level == 2 and text.startswith("stop: odometry: none received")
     assert dict(values)["closest_person"] == ""
+
+
+# --- the rclpy layer's missing dependencies --------------------------------------------------
+def test_cli_ros_without_rclpy_is_one_line(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "rclpy", None)  # import rclpy raises ImportError
+    assert main(["ros"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("safety-filter ros: error: rclpy is required for the ROS 2 node")
+    assert "safety-filter[ros]" in err and err.count("\n") == 1
+
+
+def test_cli_ros_without_people_msgs_is_one_line(monkeypatch, capsys):
+    if importlib.util.find_spec("rclpy") is None:
+        pytest.skip("rclpy is not installed (pip install '.[test]' installs the ROS 2 wheels)")
+    monkeypatch.setitem(sys.modules, "people_msgs", None)
+    monkeypatch.setitem(sys.modules, "people_msgs.msg", None)
+    assert main(["ros"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("safety-filter ros: error: people_msgs is not installed")
+    assert err.count("\n") == 1

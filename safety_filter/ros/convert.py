@@ -135,8 +135,8 @@ def transform_of(translation, rotation) -> Transform2D:
     return (translation.x, translation.y, yaw_of(rotation))
 
 
-#: Looks up the transform from a frame (first argument) into the world frame at a time [s];
-#: returns None when it cannot.
+#: Looks up the transform from a frame (first argument) into the world frame at the message's
+#: stamp [s] (second); returns None when it cannot.
 TransformLookup = Callable[[str, float], Transform2D | None]
 
 

@@ -103,8 +103,10 @@ def make_node(params: NodeParams):
             world = self.params.odom_frame_id
 
             def lookup(frame: str, stamp: float):
+                """The transform at the people's stamp (0: the latest), None if tf has none."""
+                when = rclpy.time.Time(nanoseconds=round(stamp * 1e9))
                 try:
-                    tf = self._tf_buffer.lookup_transform(world, frame, rclpy.time.Time())
+                    tf = self._tf_buffer.lookup_transform(world, frame, when)
                 except tf2_ros.TransformException:
                     return None
                 return convert.transform_of(tf.transform.translation, tf.transform.rotation)
