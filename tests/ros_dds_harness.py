@@ -57,7 +57,7 @@ class World(Node):
         self.cmd_pub = self.create_publisher(cmd_type, "cmd_vel_nav", 10)
         self.odom_pub = self.create_publisher(Odometry, "odom", 10)
         self.people_pub = self.create_publisher(People, "people", 10)
-        self.create_subscription(cmd_type, out_topic, self._on_out, 10)
+        self.create_subscription(cmd_type, out_topic, self._on_out, 1)  # the newest only
         self.create_subscription(String, "safety_filter_state", self._on_state, 10)
         self.create_subscription(DiagnosticArray, "diagnostics", self._on_diag, 10)
         self.create_timer(0.02, self._base)

@@ -58,7 +58,7 @@ def make_node(params: NodeParams):
     from rclpy.clock_type import ClockType
     from rclpy.exceptions import ParameterException
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     class SafetyFilterNode(Node):
         """Nominal command, odometry, people in; safe command, state, diagnostics, zones out."""
@@ -78,13 +78,13 @@ def make_node(params: NodeParams):
             self.state_out = self.create_publisher(msgs["String"], p.state_topic, 10)
             self.diag_out = self.create_publisher(msgs["DiagnosticArray"], p.diagnostics_topic, 10)
             self.zones_out = self.create_publisher(msgs["MarkerArray"], p.markers_topic, 10)
-            self.create_subscription(cmd_type, p.cmd_vel_in_topic, self._on_cmd, 10)
-            self.create_subscription(
-                msgs["Odometry"], p.odom_topic, self._on_odom, qos_profile_sensor_data
-            )
-            self.create_subscription(
-                msgs["People"], p.people_topic, self._on_people, qos_profile_sensor_data
-            )
+            # Keep only the newest message of each input: a node that falls behind for a moment
+            # must not work through a queue of old ones (a depth of 10 at 20 Hz is 0.5 s late).
+            latest = QoSProfile(depth=1)
+            sensor = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+            self.create_subscription(cmd_type, p.cmd_vel_in_topic, self._on_cmd, latest)
+            self.create_subscription(msgs["Odometry"], p.odom_topic, self._on_odom, sensor)
+            self.create_subscription(msgs["People"], p.people_topic, self._on_people, sensor)
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.timer = self.create_timer(p.period, self._tick, clock=steady)
             self._shown = 0  # markers published last tick
