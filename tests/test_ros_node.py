@@ -6,6 +6,7 @@ import re
 import sys
 from importlib import resources
 from itertools import pairwise
+from pathlib import Path
 
 import pytest
 from ros_helpers import odometry, people, person, twist
@@ -26,6 +27,13 @@ def test_example_yaml_loads_with_nav2_names():
     params = NodeParams.from_yaml(EXAMPLE)
     assert params.cmd_vel_in_topic == "cmd_vel_nav" and params.cmd_vel_out_topic == "cmd_vel"
     assert params.filter_config().dt == pytest.approx(1 / params.rate)
+
+
+def test_readme_shows_the_shipped_example():
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    block = readme.split("```yaml\n", 1)[1].split("```", 1)[0]
+    shipped = EXAMPLE.read_text()
+    assert block in shipped and block.startswith("safety_filter:\n")
 
 
 def test_yaml_accepts_the_wildcard_section_and_ints(tmp_path):
