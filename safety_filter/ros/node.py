@@ -54,8 +54,7 @@ def make_node(params: NodeParams):
     """The rclpy node (rclpy must be initialised). Parameters given with ``--ros-args`` (``-p``,
     ``--params-file``) override ``params``."""
     rclpy, msgs = _import_ros()
-    from rclpy.clock import Clock
-    from rclpy.clock_type import ClockType
+    from rclpy.clock import Clock, ClockType  # rclpy.clock_type exists only from Iron on
     from rclpy.exceptions import ParameterException
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
