@@ -1,6 +1,7 @@
 """``safety-filter replay``: bags written with rosbags (sqlite3 and mcap) through the filter."""
 
 import json
+import sys
 
 import pytest
 from ros_helpers import read_bag, write_approach_bag
@@ -36,7 +37,7 @@ def test_output_bag_has_the_originals_and_the_safe_command(replayed):
 def test_report_and_metrics(replayed):
     out = replayed[1]
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["statuses"]["constrained"] > 0
+    assert metrics["statuses"]["constrained"] > 0 and metrics["not_copied"] == []
     assert metrics["people"]["alice"]["min_margin"] == pytest.approx(metrics["min_margin"])
     report = (out / "report.md").read_text()
     assert "| constrained |" in report and "| alice |" in report
@@ -133,3 +134,11 @@ def test_params_yaml_is_used(tmp_path):
     assert code == 0
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert metrics["ticks"] == 16 and metrics["robot"] == "go1"
+
+
+def test_cli_without_rosbags_is_one_line(tmp_path, capsys, monkeypatch):
+    bag = write_approach_bag(tmp_path / "in", "mcap", duration=0.5)
+    monkeypatch.setitem(sys.modules, "rosbags", None)
+    assert main(["replay", str(bag), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "rosbags is required for reading and writing bags" in err and err.count("\n") == 1

@@ -186,6 +186,9 @@ def _run(reader, store, params, cmd, people, odom, out_bag: Path, storage: str) 
             else:
                 core.on_people_message(message, now)
     result.metrics.update(_summary(result, params))
+    result.metrics["not_copied"] = sorted(
+        {c.topic for c in reader.connections if copies[c.id] is None}
+    )
     return result
 
 
@@ -367,6 +370,13 @@ def report_text(result: ReplayResult) -> str:
         lines += ["", f"![replay]({Path(m['figure']).name})"]
     else:
         lines += ["", "No figure: install the `plot` extra (matplotlib)."]
+    if m.get("not_copied"):
+        lines += [
+            "",
+            "Not copied to the new bag (no message definition in the bag, type unknown here): "
+            + ", ".join(f"`{t}`" for t in m["not_copied"])
+            + ".",
+        ]
     return "\n".join(lines) + "\n"
 
 
