@@ -27,6 +27,8 @@ COMMANDS: tuple[str, ...] = (
     "personalize",
     "verify",
     "run",
+    "ros",
+    "replay",
 )
 #: ``--log-level`` choices; ``-v`` is info, ``-vv`` debug.
 LOG_LEVELS: tuple[str, ...] = ("debug", "info", "warning", "error")
