@@ -149,6 +149,11 @@ class SafetyFilter:
         self._last_t: float | None = None
         self._started = False
 
+    def stop(self, reason: str) -> FilterResult:
+        """The next step of the emergency stop without a tick (e.g. a source went stale),
+        status "stop" with ``reason``; never raises."""
+        return self._emergency(FilterStatus.STOP, reason, time.perf_counter(), {})
+
     def step(
         self,
         nominal: Command,

@@ -177,7 +177,8 @@ class NodeCore:
             nominal = Command.zero()
         problem = self._source_problem(now) or ("" if silent else self._command_problem)
         if problem:
-            out = TickOutput(self._emergency(), "stop", problem, input_age=age, stamp=stamp)
+            stopped = self.filter.stop(problem)
+            out = TickOutput(stopped.command, "stop", problem, input_age=age, stamp=stamp)
         else:
             state, people = self._odometry[0], self._people[0]  # type: ignore[index]
             result = self.filter.step(nominal, state, people, t=now)
@@ -209,17 +210,6 @@ class NodeCore:
 
     def _topic(self, name: str) -> str:
         return self.params.odom_topic if name == "odometry" else self.params.people_topic
-
-    def _emergency(self) -> Command:
-        """The filter's jerk-limited emergency stop from the command executed last."""
-        smoother = self.filter.smoother
-        proposal = smoother.propose_stop()
-        smoother.commit(proposal)
-        self.filter.last_solution = None
-        velocity = [float(v) for v in proposal.velocity]
-        if len(velocity) == 2:  # unicycle: (vx, wz)
-            return Command(velocity[0], 0.0, velocity[1])
-        return Command(*velocity)
 
 
 def _at_rest(command: Command | None) -> bool:

@@ -18,7 +18,7 @@ import json
 import math
 import re
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..exceptions import InvalidInputError
@@ -142,7 +142,10 @@ def replay(
 
 
 def _run(reader, store, params, cmd, people, odom, out_bag: Path, storage: str) -> ReplayResult:
-    core = NodeCore(params)
+    from ..filter import SafetyFilter
+
+    # offline: no wall-clock limit, so a replay's verdicts never depend on machine load
+    core = NodeCore(params, SafetyFilter(replace(params.filter_config(), time_limit=None)))
     roles = {c.id: "cmd" for c in cmd} | {c.id: "people" for c in people}
     roles |= {c.id: "odom" for c in odom}
     result = ReplayResult()
