@@ -3,6 +3,7 @@ filter without a wall-clock time limit, so the same seed gives the same run, qui
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from contextlib import contextmanager
@@ -67,3 +68,22 @@ def test_an_overrun_of_a_real_time_limit_is_a_late_stop_counted_apart():
     )
     metrics = sim.run().metrics
     assert metrics.late_count > 0 and metrics.fallback_count == 0
+
+
+def _campaign(out):
+    from safety_filter.verify import SweepSettings, load_targets, run_campaign
+
+    targets, iso = load_targets(None, "scout_mini", None)
+    run_campaign(targets, iso, out, sweep=SweepSettings.quick(closed_loop=4), report=False)
+    summary = json.loads((out / "summary.json").read_text())
+    return (out / "results.csv").read_bytes(), _without_timing(summary)
+
+
+def test_a_verification_campaign_is_byte_identical_quiet_and_beside_busy_processes(tmp_path):
+    """Same seed and configuration: the same results.csv, byte for byte, and the same summary
+    (timing fields aside), whatever the machine's load."""
+    quiet = _campaign(tmp_path / "quiet")
+    with busy():
+        loaded = _campaign(tmp_path / "loaded")
+    assert loaded[0] == quiet[0]
+    assert loaded[1] == quiet[1]
