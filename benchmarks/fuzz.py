@@ -17,8 +17,8 @@ measured velocities, 0-500 people, warnings turned into errors. Per robot it cou
 - ``stop_speeds_up``: an emergency stop tick where an axis speeds up or reverses through zero;
 - ``silent_pass``: a corrupted tick that must be rejected but was not ``invalid_input``;
 - ``false_reject``: a valid tick answered ``invalid_input``;
-- ``reverse``: an axis crossing zero against the nominal's direction (vx turning negative with
-  a nominal vx >= 0, vy/wz against a non-zero nominal), a reversal the planner did not ask for;
+- ``reverse``: vx crossing zero against the nominal's direction (turning negative with a nominal
+  vx >= 0, or positive with a negative one), a reversal the planner did not ask for;
 - ``inside_approach``: the robot moving towards a person inside their safety distance (the
   model's numpy formula on the TRUE, latency-free positions) with status free/constrained.
 
@@ -392,10 +392,8 @@ def _judge(
                 tally.flag("accel_jerk", f"{label}: a {a_before} -> {a_now}")
     if not must_reject:
         wanted = _axes(profile, nominal)
-        sign = np.sign(wanted)
-        sign[0] = 1.0 if wanted[0] >= 0.0 else -1.0
-        against = out * sign < -TOLERANCE
-        if history and np.any(against & (previous * sign >= 0.0)):
+        sign = 1.0 if wanted[0] >= 0.0 else -1.0
+        if history and out[0] * sign < -TOLERANCE and previous[0] * sign >= 0.0:
             tally.flag("reverse", f"{label}: nominal {wanted}, {previous} -> {out}")
 
 

@@ -381,10 +381,10 @@ class FilterConfig:
             answer is discarded and the tick is a "late" stop. None (or inf, as TOML writes
             it) = no wall-clock limit: only the solver's iteration budget bounds a solve, so
             results cannot depend on machine load (simulation and verification use this).
-        allow_reverse: let the output oppose the nominal command's direction on an axis
-            (default False: on each axis the output lies between zero and the nominal's side,
-            vx never negative unless the nominal is; a robot whose sensors face forward does
-            not back into what it cannot see).
+        allow_reverse: let the output's vx oppose the nominal's (default False: vx is never
+            negative unless the nominal's is, never positive when the nominal reverses; a robot
+            whose sensors face forward does not back into what it cannot see; sideways and yaw
+            are free, a side-step or a turn away is an evasive move).
         perception_latency: age of the people tracks when they reach the filter [s]; every
             person is predicted forward by it (constant velocity) before any geometric test.
         personalization: optional file of rubber-sheet coefficient rows for the engaged person.

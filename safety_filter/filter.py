@@ -280,14 +280,16 @@ class SafetyFilter:
 
     def _command_box(self, u_nom: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
         """Per-axis (low, high) bounds of this tick's command: the velocity limits and, unless
-        ``allow_reverse``, the nominal's direction (zero the limit; vx >= 0 unless the nominal
-        reverses, the other axes free when their nominal is zero)."""
+        ``allow_reverse``, the nominal's direction of travel: vx in [0, max] unless the nominal
+        reverses (then [min, 0]). Sideways and yaw are left free: a side-step or a turn away
+        is an evasive move, not a drive into what forward-facing sensors cannot see."""
         if self.config.allow_reverse:
             return self._lower, self._upper
-        forward = u_nom > 0.0
-        forward[0] |= u_nom[0] == 0.0
-        low = np.where(forward, 0.0, self._lower)
-        high = np.where(u_nom < 0.0, 0.0, self._upper)
+        low, high = self._lower.copy(), self._upper.copy()
+        if u_nom[0] < 0.0:
+            high[0] = 0.0
+        else:
+            low[0] = 0.0
         return low, high
 
     def _failure(self, problem: QPProblem, result: SolveResult) -> str:

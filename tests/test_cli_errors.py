@@ -77,6 +77,10 @@ MISTAKES: list[tuple[list[str], str]] = [
     ([*RUN, "--log", "{tmp}"], "--log"),
     (["run", "--platform", "tank", "--scenario", "crossing"], "--platform"),
     ([*RUN, "--people-file", "{file}"], "crowd-replay"),
+    (["ros", "--params", "{tmp}/none.yaml"], "--params"),
+    (["ros", "--params", "{file}"], "--params"),
+    (["replay", "{tmp}/none", "--out", "{tmp}/out"], "BAG"),
+    (["replay", "{file}", "--out", "{tmp}/out"], "BAG"),
 ]
 
 

@@ -270,14 +270,16 @@ def test_no_reverse_against_a_forward_nominal_when_a_person_walks_at_the_robot(r
         assert within_limits(filt, result.command)
 
 
-def test_a_zero_nominal_on_the_yaw_axis_leaves_it_free_but_vx_never_reverses():
-    filt = fresh()
-    low, high = filt._command_box(np.array([0.0, 0.0]))
-    np.testing.assert_array_equal(low, [0.0, -2.0])
-    np.testing.assert_array_equal(high, [1.5, 2.0])
-    low, high = filt._command_box(np.array([-0.5, 0.3]))
-    np.testing.assert_array_equal(low, [-1.0, 0.0])
-    np.testing.assert_array_equal(high, [0.0, 2.0])
+def test_only_vx_keeps_the_nominals_direction_sideways_and_yaw_are_free():
+    filt = fresh("go1")
+    low, high = filt._command_box(np.array([0.0, -0.1, 0.3]))
+    np.testing.assert_array_equal(low, [0.0, -0.6, -2.0])
+    np.testing.assert_array_equal(high, [1.5, 0.6, 2.0])
+    low, high = filt._command_box(np.array([-0.5, 0.2, 0.3]))
+    np.testing.assert_array_equal(low, [-1.0, -0.6, -2.0])
+    np.testing.assert_array_equal(high, [0.0, 0.6, 2.0])
+    permissive = fresh("go1", allow_reverse=True)._command_box(np.array([0.5, 0.0, 0.0]))
+    np.testing.assert_array_equal(permissive[0], [-1.0, -0.6, -2.0])
 
 
 # --- item 9: people judged where they are now --------------------------------------------------
