@@ -39,6 +39,7 @@ import warnings
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -81,6 +82,26 @@ class Tally:
     def flag(self, name: str, detail: str) -> None:
         self.counts[name] += 1
         self.examples.setdefault(name, detail)
+
+
+class Limits(NamedTuple):
+    """A profile and its velocity range, normal acceleration and jerk limits (nu,) arrays."""
+
+    profile: object
+    lower: np.ndarray
+    upper: np.ndarray
+    accel: np.ndarray
+    jerk: np.ndarray
+
+    @classmethod
+    def of(cls, profile) -> Limits:
+        return cls(
+            profile,
+            *(
+                np.array(getattr(profile, name))
+                for name in ("min_velocity", "max_velocity", "max_acceleration", "max_jerk")
+            ),
+        )
 
 
 def _set(value, **fields):
@@ -245,8 +266,7 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
         latency: SafetyFilter(replace(base, perception_latency=latency)) for latency in (0.0, 0.1)
     }
     profile = base.profile
-    lower, upper = np.array(profile.min_velocity), np.array(profile.max_velocity)
-    accel, jerk = np.array(profile.max_acceleration), np.array(profile.max_jerk)
+    limits = Limits.of(profile)
     params = base.proxemics
     logging.getLogger("safety_filter.filter").setLevel(logging.ERROR)  # stops are counted
     start = time.perf_counter()
@@ -316,22 +336,7 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
             if status != "invalid_input" and t_in is not None:
                 last_t = float(t_in)
             out = _axes(profile, result.command)
-            _judge(
-                tally,
-                profile,
-                out,
-                status,
-                history,
-                nominal,
-                must_reject,
-                label,
-                lower,
-                upper,
-                accel,
-                jerk,
-                sent,
-                result,
-            )
+            _judge(tally, limits, out, status, history, nominal, must_reject, label, sent, result)
             if status in ("free", "constrained"):
                 _judge_people(
                     tally, params, robot_state.position, out, yaw, profile, true_people, status
@@ -348,22 +353,9 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
     return tally
 
 
-def _judge(
-    tally,
-    profile,
-    out,
-    status,
-    history,
-    nominal,
-    must_reject,
-    label,
-    lower,
-    upper,
-    accel,
-    jerk,
-    previous,
-    result,
-):
+def _judge(tally, limits, out, status, history, nominal, must_reject, label, previous, result):
+    """Count the breaches of one tick's output ``out`` (``previous``: the last one sent)."""
+    profile, lower, upper, accel, jerk = limits
     if not np.isfinite(out).all():
         tally.flag("non_finite", f"{label}: {out}")
         return

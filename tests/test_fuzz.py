@@ -6,6 +6,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "fuzz.py"
@@ -35,43 +36,26 @@ def test_a_short_fuzz_finds_no_breach_of_the_contract(robot):
 
 
 def test_the_fuzz_counts_a_breach():
-    """The harness can fail: a filter that passes a NaN nominal through is a silent pass."""
+    """The harness can fail: a filter that passes a NaN nominal through is a silent pass, an
+    output beyond the limits during a stop is over the limits and speeds up."""
     tally = fuzz.Tally("scout_mini")
-    profile = fuzz.FilterConfig(robot="scout_mini").profile
-    import numpy as np
-
-    out = np.array([0.5, 0.0])
-    fuzz._judge(
-        tally,
-        profile,
-        out,
-        "free",
-        [],
-        fuzz.Command(0.5),
-        True,
-        "nominal.vx",
-        np.array(profile.min_velocity),
-        np.array(profile.max_velocity),
-        np.array(profile.max_acceleration),
-        np.array(profile.max_jerk),
-        np.zeros(2),
-        None,
-    )
+    limits = fuzz.Limits.of(fuzz.FilterConfig(robot="scout_mini").profile)
+    out, nominal = np.array([0.5, 0.0]), fuzz.Command(0.5)
+    fuzz._judge(tally, limits, out, "free", [], nominal, True, "nominal.vx", np.zeros(2), None)
     assert tally.counts["silent_pass"] == 1
+    history = [(out, "free", None)]
+    fuzz._judge(tally, limits, np.array([3.0, 0.0]), "stop", history, nominal, False, "", out, None)
+    assert tally.counts["over_limits"] == 1 and tally.counts["stop_speeds_up"] == 1
     fuzz._judge(
         tally,
-        profile,
-        np.array([3.0, 0.0]),
-        "stop",
-        [(out, "free", None)],
-        fuzz.Command(0.5),
+        limits,
+        np.array([-0.1, 0.0]),
+        "constrained",
+        history,
+        nominal,
         False,
-        "clean",
-        np.array(profile.min_velocity),
-        np.array(profile.max_velocity),
-        np.array(profile.max_acceleration),
-        np.array(profile.max_jerk),
-        out,
+        "",
+        np.array([0.05, 0.0]),
         None,
     )
-    assert tally.counts["over_limits"] == 1 and tally.counts["stop_speeds_up"] == 1
+    assert tally.counts["reverse"] == 1
