@@ -44,6 +44,8 @@ MAX_TIME = 1e10
 
 def _number(value: object, bound: float) -> bool:
     """``value`` is a finite real number (not a bool) with |value| <= bound."""
+    if type(value) is float:  # the constructors' type: the fast path (NaN fails, inf - inf is NaN)
+        return value - value == 0.0 and -bound <= value <= bound
     if isinstance(value, bool) or not isinstance(value, Real):
         return False
     try:
@@ -63,7 +65,9 @@ def _pair(value: object, bound: float) -> bool:
 
 
 def _optional(value: object, low: float, high: float) -> bool:
-    return value is None or (_number(value, math.inf) and low <= float(value) <= high)  # type: ignore[arg-type]
+    if value is None:
+        return True
+    return _number(value, math.inf) and low <= float(value) <= high  # type: ignore[arg-type]
 
 
 def _robot_problem(robot: object, profile: RobotProfile) -> str:
@@ -83,6 +87,39 @@ def _robot_problem(robot: object, profile: RobotProfile) -> str:
     if not _number(robot.yaw_rate, yaw_limit):
         return f"robot.yaw_rate: expected a finite yaw rate within {yaw_limit:g} rad/s"
     return ""
+
+
+def _plainly_usable(person: Person) -> bool:
+    """The fast path: every field of the types the constructor gives, within the bounds."""
+    position, velocity, heading, radius = (
+        person.position,
+        person.velocity,
+        person.heading,
+        person.radius,
+    )
+    if not (type(position) is tuple and type(velocity) is tuple):
+        return False
+    if not (len(position) == 2 and len(velocity) == 2):
+        return False
+    x, y = position
+    vx, vy = velocity
+    if not (type(x) is float and type(y) is float and type(vx) is float and type(vy) is float):
+        return False
+    height, age, gender = person.height_cm, person.age, person.gender
+    return (
+        -MAX_COORDINATE <= x <= MAX_COORDINATE
+        and -MAX_COORDINATE <= y <= MAX_COORDINATE
+        and vx * vx + vy * vy <= MAX_PERSON_SPEED * MAX_PERSON_SPEED
+        and (heading is None or (type(heading) is float and -MAX_ANGLE <= heading <= MAX_ANGLE))
+        and (radius is None or (type(radius) is float and 0.0 <= radius <= MAX_PERSON_RADIUS))
+        and (
+            height is None
+            or (type(height) is float and HEIGHT_RANGE_CM[0] <= height <= HEIGHT_RANGE_CM[1])
+        )
+        and (age is None or (type(age) is float and AGE_RANGE[0] <= age <= AGE_RANGE[1]))
+        and (gender is None or gender in GENDERS)
+        and person.engaged.__class__ is bool
+    )
 
 
 def _person_problem(person: Person) -> str:
@@ -149,7 +186,7 @@ def tick_problem(
         if pid in ids:
             return f"people[{index}].id: duplicate id {pid!r}"
         ids.add(pid)
-        problem = _person_problem(person)
+        problem = "" if _plainly_usable(person) else _person_problem(person)
         if problem:
             return f"people[{index}].{problem} (id {pid!r})"
     return ""
