@@ -59,6 +59,9 @@ class Mutation:
 
 
 FILTER = "safety_filter/filter.py"
+VALIDATION = "safety_filter/validation.py"
+SMOOTHING = "safety_filter/smoothing.py"
+T_CONTRACT = "tests/test_contract.py"
 T_FILTER = "tests/test_filter.py"
 T_PROPS = "tests/test_filter_properties.py"
 T_LOOP = "tests/test_filter_closed_loop.py"
@@ -68,9 +71,9 @@ T_ORACLE = "tests/test_filter_oracle.py"
 MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "nan-person-position-accepted",
-        FILTER,
-        "                and finite(position[0])\n                and finite(position[1])\n",
-        "",
+        VALIDATION,
+        "    if not _pair(person.position, MAX_COORDINATE):",
+        "    if False:",
         (T_FILTER,),
     ),
     Mutation(
@@ -146,16 +149,16 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "duplicate-ids-accepted",
-        FILTER,
+        VALIDATION,
         "        if pid in ids:",
         "        if False:",
         (T_FILTER,),
     ),
     Mutation(
         "time-going-backwards-accepted",
-        FILTER,
-        "        if last_t is not None and t <= last_t:",
-        "        if last_t is not None and t == last_t:",
+        VALIDATION,
+        "    elif last_t is not None and float(t) <= last_t:  # type: ignore[arg-type]",
+        "    elif last_t is not None and float(t) == last_t:  # type: ignore[arg-type]",
         (T_FILTER,),
     ),
     Mutation(
@@ -246,6 +249,69 @@ MUTATIONS: tuple[Mutation, ...] = (
         "                self.held.add(pid)",
         "                pass",
         ("tests/test_arrival.py", T_LOOP),
+    ),
+    Mutation(
+        "nan-passes-the-fast-path",
+        VALIDATION,
+        "        return value - value == 0.0 and -bound <= value <= bound",
+        "        return True",
+        (T_CONTRACT, T_FILTER),
+    ),
+    Mutation(
+        "huge-yaw-accepted",
+        VALIDATION,
+        "MAX_ANGLE = 2.0**32",
+        "MAX_ANGLE = 1e300",
+        (T_CONTRACT,),
+    ),
+    Mutation(
+        "none-time-after-times-accepted",
+        VALIDATION,
+        '        if last_t is not None:\n            return f"t: None after timed ticks',
+        '        if False:\n            return f"t: None after timed ticks',
+        (T_CONTRACT,),
+    ),
+    Mutation(
+        "step-lets-exceptions-out",
+        FILTER,
+        "        except Exception as err:\n            # A fault inside the tick",
+        "        except ArithmeticError as err:\n            # A fault inside the tick",
+        (T_CONTRACT,),
+    ),
+    Mutation(
+        "emergency-stop-may-speed-up",
+        SMOOTHING,
+        "        return np.minimum(velocity, 0.0), np.maximum(velocity, 0.0)",
+        "        return lower, upper",
+        (T_CONTRACT, "tests/test_smoothing.py"),
+    ),
+    Mutation(
+        "no-zero-crossing-guard",
+        SMOOTHING,
+        "    low = np.where((target < 0.0) | (velocity < 0.0), lower, 0.0)",
+        "    low = lower",
+        ("tests/test_smoothing.py", T_CONTRACT),
+    ),
+    Mutation(
+        "reverse-against-the-nominal",
+        FILTER,
+        "        else:\n            low[0] = 0.0",
+        "        else:\n            pass",
+        (T_CONTRACT,),
+    ),
+    Mutation(
+        "start-above-the-limits",
+        SMOOTHING,
+        "            self.velocity = np.clip(velocity, self.lower, self.upper)",
+        "            self.velocity = velocity.copy()",
+        (T_CONTRACT, "tests/test_smoothing.py"),
+    ),
+    Mutation(
+        "perception-latency-ignored",
+        FILTER,
+        "            if self._latency > 0.0:",
+        "            if False:",
+        (T_CONTRACT,),
     ),
 )
 
