@@ -20,8 +20,8 @@ ruckig, status "free" ("constrained" when clamping to the velocity limits change
 
 The contract: :meth:`SafetyFilter.step` never raises (a fault inside the tick is a flagged stop,
 and if even the stop fails, a clipped-arithmetic deceleration); the output never leaves the
-profile's velocity range; an emergency stop only slows down on every axis; on each axis the
-output never opposes the nominal's direction (``FilterConfig.allow_reverse`` lifts this).
+profile's velocity range; an emergency stop only slows down on every axis; vx never crosses zero
+against the nominal's direction (``FilterConfig.allow_reverse`` lifts this).
 """
 
 from __future__ import annotations
@@ -58,6 +58,9 @@ logger = logging.getLogger(__name__)
 HARD_ROW_TOLERANCE = 1e-6
 #: A shaped command may exceed the braking bound by this much [m/s] (floating point).
 MONITOR_TOLERANCE = 1e-9
+#: A measured velocity beyond the limits by more than this [m/s, rad/s] on the first tick (after
+#: construction or reset) is a flagged stop; within it (odometry noise) it is only clipped.
+MEASURED_TOLERANCE = 0.05
 #: Bisection steps when scaling the translational target down to pass the monitor.
 SCALE_STEPS = 6
 
@@ -202,8 +205,12 @@ class SafetyFilter:
         measured = self._axes((body[0], body[1], robot.yaw_rate))
         if not self._started:  # first tick after construction or reset(): start from the robot
             self._started = True
-            if self.smoother.reset(measured):
-                reason = "measured velocity beyond the robot's limits: braking from the limits"
+            beyond = self.smoother.reset(measured)
+            if beyond > MEASURED_TOLERANCE:
+                reason = (
+                    f"measured velocity {beyond:.2f} beyond the robot's limits: braking from "
+                    "the limits"
+                )
                 return self._emergency(FilterStatus.STOP, reason, start, {})
         state = np.array([robot.position[0], robot.position[1], robot.yaw])
         record: dict = {

@@ -133,16 +133,17 @@ class CommandSmoother:
             inp.synchronization = Synchronization.No
         return inp
 
-    def reset(self, velocity: NDArray[np.float64] | None = None) -> bool:
+    def reset(self, velocity: NDArray[np.float64] | None = None) -> float:
         """Start from ``velocity`` (default rest) with zero acceleration, clipped to the
-        profile's velocity range; True when it had to be clipped."""
+        profile's velocity range; returns how far it lay beyond the range (largest axis, 0
+        when inside) [m/s or rad/s]."""
+        self.acceleration = np.zeros(self.profile.nu)
         if velocity is None:
             self.velocity = np.zeros(self.profile.nu)
-        else:
-            velocity = np.asarray(velocity, dtype=float)
-            self.velocity = np.clip(velocity, self.lower, self.upper)
-        self.acceleration = np.zeros(self.profile.nu)
-        return velocity is not None and bool((self.velocity != velocity).any())
+            return 0.0
+        velocity = np.asarray(velocity, dtype=float)
+        self.velocity = np.clip(velocity, self.lower, self.upper)
+        return float(np.abs(velocity - self.velocity).max())
 
     def propose(self, target: NDArray[np.float64]) -> Proposal:
         """The next command towards ``target`` (nu,) within the normal limits."""

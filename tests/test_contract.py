@@ -201,6 +201,12 @@ def test_first_tick_from_a_measured_velocity_beyond_the_limits_is_a_flagged_stop
     assert result.command.vx <= 1.5 and result.command.wz <= 2.0
 
 
+def test_odometry_noise_just_beyond_the_limits_is_only_clipped():
+    filt = fresh()
+    result = filt.step(Command(1.5), RobotState(velocity=(1.52, 0.0)), t=0.0)
+    assert result.status in ("free", "constrained") and result.command.vx <= 1.5
+
+
 def test_nominal_above_the_limits_is_clamped():
     filt = fresh()
     for k in range(80):

@@ -147,9 +147,9 @@ def test_a_target_of_zero_never_reverses_through_zero():
 def test_start_beyond_the_velocity_range_is_clipped():
     profile = RobotProfile.preset("scout_mini")
     smoother = CommandSmoother(profile, DT)
-    assert smoother.reset(np.array([5.0, 50.0]))
+    assert smoother.reset(np.array([5.0, 50.0])) == pytest.approx(48.0)
     np.testing.assert_array_equal(smoother.velocity, profile.max_velocity)
-    assert not smoother.reset(np.array([0.5, 0.1]))
+    assert smoother.reset(np.array([0.5, 0.1])) == 0.0
 
 
 def test_a_ruckig_failure_falls_back_to_clipped_arithmetic(monkeypatch):

@@ -302,8 +302,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "start-above-the-limits",
         SMOOTHING,
-        "            self.velocity = np.clip(velocity, self.lower, self.upper)",
-        "            self.velocity = velocity.copy()",
+        "        self.velocity = np.clip(velocity, self.lower, self.upper)",
+        "        self.velocity = velocity.copy()",
         (T_CONTRACT, "tests/test_smoothing.py"),
     ),
     Mutation(
