@@ -30,6 +30,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from types import TracebackType
+from typing import cast
 
 from safety_filter.exceptions import InvalidInputError, PlatformError
 from safety_filter.types import Command
@@ -529,7 +530,7 @@ class Platform(ABC):
                 logger.warning(
                     "%s: no command for %.3f s (timeout %.3f s): sending zero velocity",
                     type(self).__name__,
-                    now - latest_at,
+                    now - cast(float, latest_at),  # moving: a command was received
                     self.command_timeout,
                 )
             self._watchdog_tripped = expired and moving

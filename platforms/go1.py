@@ -28,7 +28,7 @@ import math
 import socket
 import threading
 import time
-from typing import Literal
+from typing import Literal, cast
 
 from safety_filter.exceptions import (
     InvalidInputError,
@@ -147,7 +147,7 @@ class Go1(Platform):
         self.stand_mode = stand_mode
         self.backend = backend
         self.level_flag = level_flag
-        self._link: _UdpLink | _SdkLink | None = None
+        self._link: _Link | None = None
         self._feedback_lock = threading.Lock()
         self._latest_state: HighState | None = None
         self._received_at: float | None = None
@@ -196,7 +196,7 @@ class Go1(Platform):
 
     def _transmit(self, command: Command) -> None:
         """Read every HighState waiting, then send one HighCmd for ``command``."""
-        for state, bad in self._link.receive():
+        for state, bad in cast("_Link", self._link).receive():
             faults = () if state is None else self._judge(state)
             with self._feedback_lock:
                 if state is None:
@@ -211,9 +211,11 @@ class Go1(Platform):
             and abs(command.vy) < STAND_BELOW[0]
             and (abs(command.wz) < STAND_BELOW[1])
         ):
-            self._link.send(self.stand_mode, 0, 0.0, 0.0, 0.0)
+            cast("_Link", self._link).send(self.stand_mode, 0, 0.0, 0.0, 0.0)
         else:
-            self._link.send(MODE_WALK, self.gait_type, command.vx, command.vy, command.wz)
+            cast("_Link", self._link).send(
+                MODE_WALK, self.gait_type, command.vx, command.vy, command.wz
+            )
 
     def _judge(self, state: HighState) -> tuple[Fault, ...]:
         """The faults a CRC-valid HighState reports (each stops motion and latches); () if it
@@ -290,7 +292,7 @@ class _UdpLink:
 
     def receive(self) -> list[tuple[HighState | None, int]]:
         """Every packet waiting: (state, 0) when valid, (None, 1) when rejected."""
-        packets = []
+        packets: list[tuple[HighState | None, int]] = []
         while True:
             try:
                 data, source = self._socket.recvfrom(4096)
@@ -369,6 +371,10 @@ class _SdkLink:
     def close(self) -> None:
         """The binding closes its socket when the UDP object is released."""
         self._udp = None
+
+
+#: The transport a Go1 talks through once open.
+_Link = _UdpLink | _SdkLink
 
 
 __all__ = [

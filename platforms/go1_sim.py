@@ -16,6 +16,7 @@ import math
 import random
 import socket
 import time
+from typing import Any, cast
 
 from safety_filter.exceptions import ChecksumError, InvalidInputError, ProtocolError
 from safety_filter.types import Command
@@ -76,7 +77,7 @@ class SimulatedGo1(SimulatedRobot):
         self._velocity = (0.0, 0.0, 0.0)
         self._last: HighCmd | None = None
         self._silent = False
-        self._overrides: dict[str, object] = {}
+        self._overrides: dict[str, Any] = {}
         self.crc_errors = 0
         self.malformed = 0
         self.packets_received = 0
@@ -150,7 +151,7 @@ class SimulatedGo1(SimulatedRobot):
     # -- server --------------------------------------------------------------------------------
 
     def _serve(self) -> None:
-        sock = self._socket
+        sock = cast(socket.socket, self._socket)  # set by _open, before the server starts
         last = time.monotonic()
         while not self._stop.is_set():
             try:

@@ -124,7 +124,7 @@ class ScoutMini(Platform):
         self.status_timeout = float(status_timeout)
         self.connect_timeout = float(connect_timeout)
         self.bus_options = dict(bus_options or {})
-        self._bus = None
+        self._bus: Any = None  # a can.BusABC while open
         self._notifier = None
         self._reader = _FeedbackReader(self.limits, self._latch)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 from safety_filter.exceptions import ProtocolError
 from safety_filter.types import Command
@@ -74,7 +75,7 @@ class SimulatedScoutMini(SimulatedRobot):
         self._track = float(track_width)
         self._v1 = bool(protocol_v1)
         super().__init__()
-        self._bus = None
+        self._bus: Any = None  # a can.BusABC while open
         self._pose = (0.0, 0.0, 0.0)
         self._wheels = (0.0, 0.0)
         self._commanded = (0.0, 0.0)

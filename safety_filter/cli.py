@@ -14,6 +14,7 @@ import argparse
 import logging
 import sys
 from importlib import import_module
+from typing import NoReturn
 
 from . import __version__
 from .exceptions import SafetyFilterError
@@ -39,7 +40,7 @@ LOGGERS: tuple[str, ...] = ("safety_filter", "platforms")
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line: the message and where to find help."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
