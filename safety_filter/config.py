@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
@@ -63,9 +64,9 @@ def _reject_unknown(cls: type, data: dict) -> None:
 
 def load_toml(path: str | Path) -> dict:
     """The TOML file at ``path`` as a mapping (ConfigError when unreadable)."""
-    try:
+    if sys.version_info >= (3, 11):
         import tomllib
-    except ModuleNotFoundError:  # Python 3.10
+    else:  # Python 3.10
         import tomli as tomllib
     try:
         with open(path, "rb") as handle:

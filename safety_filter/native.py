@@ -125,7 +125,7 @@ def _library(function: ca.Function, cc: str, directory: Path) -> Path:
         generator.add(function)
         generator.generate(f"{work}/")
         text = source.read_bytes()
-        digest = hashlib.sha256(text + f"{cc} {' '.join(FLAGS)} {ca.__version__}".encode())
+        digest = hashlib.sha256(text + f"{cc} {' '.join(FLAGS)} {ca.__version__}".encode())  # type: ignore[attr-defined]
         library = directory / f"{name}-{digest.hexdigest()[:20]}.so"
         if library.exists():
             return library
@@ -156,6 +156,8 @@ def _check(reference: ca.Function, loaded: ca.Function) -> None:
     inputs = [rng.uniform(-1.0, 1.0, reference.size_in(i)) for i in range(reference.n_in())]
     expected = reference.call(inputs)
     actual = loaded.call(inputs)
+    want: object  # a DM, then as an array
+    got: object
     for index, (want, got) in enumerate(zip(expected, actual, strict=True)):
         want, got = np.asarray(want), np.asarray(got)
         same = np.allclose(got, want, rtol=CHECK_TOLERANCE, atol=CHECK_TOLERANCE, equal_nan=True)

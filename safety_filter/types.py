@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from .exceptions import InvalidInputError
 
@@ -17,13 +17,13 @@ Gender = Literal["female", "male"]
 GENDERS: tuple[str, ...] = ("female", "male")
 
 
-def _finite(owner: str, name: str, value: object) -> float:
+def _finite(owner: str, name: str, value: Any) -> float:
     """Return ``value`` as a finite float or raise naming ``owner.name``."""
     where = f"{owner}.{name}"
     if isinstance(value, bool):
         raise InvalidInputError(where, f"expected a number, got {value!r}")
     try:
-        number = float(value)  # type: ignore[arg-type]
+        number = float(value)
     except (TypeError, ValueError, OverflowError) as err:  # OverflowError: an int beyond float
         raise InvalidInputError(where, f"expected a number, got {value!r}") from err
     if not math.isfinite(number):
@@ -31,11 +31,11 @@ def _finite(owner: str, name: str, value: object) -> float:
     return number
 
 
-def _vector2(owner: str, name: str, value: object) -> tuple[float, float]:
+def _vector2(owner: str, name: str, value: Any) -> tuple[float, float]:
     """Return ``value`` as a pair of finite floats or raise naming ``owner.name``."""
     where = f"{owner}.{name}"
     try:
-        items = tuple(value)  # type: ignore[arg-type]
+        items = tuple(value)
     except TypeError as err:
         raise InvalidInputError(where, f"expected (x, y), got {value!r}") from err
     if len(items) != 2:

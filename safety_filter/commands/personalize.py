@@ -24,6 +24,7 @@ import math
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -233,9 +234,10 @@ def predicted_range(sheet: RubberSheet) -> tuple[float, float]:
     """Lowest and highest R [cm] the row predicts on a grid over its validity domain."""
     axes = [np.linspace(*sheet.domain[name], 25) for name in sheet.features]
     grid = np.meshgrid(*axes, indexing="ij")
-    values = sheet.predict(
-        **{name: g.ravel() for name, g in zip(sheet.features, grid, strict=True)}
-    )
+    features: dict[str, Any] = {
+        name: g.ravel() for name, g in zip(sheet.features, grid, strict=True)
+    }
+    values = sheet.predict(**features)
     return float(np.min(values)), float(np.max(values))
 
 

@@ -266,8 +266,8 @@ def speeding_up(
     component along the motion when it speeds the robot up, plus the whole sideways part
     (holonomic); all of it when the robot is (nearly) still."""
     if profile.nu == 2:
-        v, a = float(command[0]), float(accel[0])
-        return abs(a) if abs(v) < 1e-6 else max(a * math.copysign(1.0, v), 0.0)
+        vx, ax = float(command[0]), float(accel[0])
+        return abs(ax) if abs(vx) < 1e-6 else max(ax * math.copysign(1.0, vx), 0.0)
     v, a = np.asarray(command[:2], float), np.asarray(accel[:2], float)
     speed = math.hypot(v[0], v[1])
     if speed < 1e-6:

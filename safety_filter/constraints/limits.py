@@ -76,7 +76,7 @@ class Acceleration(ConstraintPart):
     def _matrix(self) -> NDArray[np.float64]:
         lay = self.layout
         steps, nu = lay.n_blocks - 1, lay.nu
-        diff = np.zeros((steps, nu, lay.n))
+        diff: NDArray[np.float64] = np.zeros((steps, nu, lay.n))
         for k in range(steps):
             diff[k, :, lay.command(k + 1)] = np.eye(nu)
             diff[k, :, lay.command(k)] -= np.eye(nu)

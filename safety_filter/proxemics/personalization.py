@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -41,9 +42,9 @@ from ..exceptions import ConfigError, DomainWarning, InvalidInputError
 from ..types import Person
 from .params import GOLDEN_RATIO
 
-try:  # Python >= 3.11
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10 (tomli is a core dependency there)
+else:  # pragma: no cover - Python 3.10 (tomli is a core dependency there)
     import tomli as tomllib
 
 #: Feature names and their units at this module's boundary.

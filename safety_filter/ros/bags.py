@@ -13,7 +13,7 @@ from ..exceptions import MissingDependencyError
 #: The vendored people_msgs definitions, name -> .msg text (wg-perception/people, branch ros2,
 #: people_msgs 1.3.0: People and Person; the position-measurement messages are not used).
 PEOPLE_MSGS: dict[str, str] = {
-    name: resources.files(__package__).joinpath("msg", f"{name}.msg").read_text("utf-8")
+    name: resources.files(__package__).joinpath("msg").joinpath(f"{name}.msg").read_text("utf-8")
     for name in ("Person", "People")
 }
 

@@ -208,7 +208,7 @@ def synthesise_crowd(
         )
     crowd = SocialForceCrowd(agents)
     every = round(sample_period / dt)
-    samples: dict[int, list[tuple[float, float, float, float, float, float]]] = {}
+    samples: dict[int | str, list[tuple[float, float, float, float, float, float]]] = {}
     steps = round(duration / dt)
     for k in range(steps + 1):
         t = k * dt

@@ -134,6 +134,7 @@ def _local_pool(
     try:
         pending: set[Future] = set()
         queue = iter(tasks)
+        task: list[Case] | None
         # Keep a bounded number of tasks in flight so an interrupt leaves little queued work.
         for task in queue:
             pending.add(executor.submit(evaluate, task, context))

@@ -13,7 +13,7 @@ import math
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, cast
 
 from ..exceptions import ConfigError
 
@@ -92,7 +92,7 @@ class ResultsStore:
         self.out_dir = Path(out_dir)
         self.results_path = self.out_dir / RESULTS_FILE
         self.settings_path = self.out_dir / SETTINGS_FILE
-        self._handle = None
+        self._handle: IO[str] | None = None
         self._writer: csv.DictWriter | None = None
 
     def open(self, settings: dict[str, Any], *, resume: bool) -> set[str]:
@@ -152,8 +152,9 @@ class ResultsStore:
                 handle.truncate(data.rfind(b"\n") + 1)
 
     def _flush(self) -> None:
-        self._handle.flush()  # type: ignore[union-attr]
-        os.fsync(self._handle.fileno())  # type: ignore[union-attr]
+        handle = cast(IO[str], self._handle)  # open
+        handle.flush()
+        os.fsync(handle.fileno())
 
     def append(self, rows: Iterable[Mapping[str, Any]]) -> None:
         """Write ``rows`` (mappings with keys from :data:`COLUMNS`) and flush them to disk."""
