@@ -18,7 +18,7 @@ import sys
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import tomli_w
 
@@ -463,7 +463,7 @@ class FilterConfig:
             raise ConfigError("FilterConfig.perception_latency: must be at most 1 s")
         set_(self, "perception_latency", latency)
         if self.proxemics is None:
-            set_(self, "proxemics", self._default_proxemics(self.robot))
+            set_(self, "proxemics", self._default_proxemics(self.profile))
         elif isinstance(self.proxemics, dict):
             set_(self, "proxemics", ProxemicParams().with_(**self.proxemics))
         elif not isinstance(self.proxemics, ProxemicParams):
@@ -476,11 +476,11 @@ class FilterConfig:
         if self.personalization is not None and not isinstance(self.personalization, str):
             raise ConfigError("FilterConfig.personalization: expected a file path")
         if self.track_hold is None:
-            set_(self, "track_hold", self.robot.t1 + self.robot.t2)
+            set_(self, "track_hold", self.profile.t1 + self.profile.t2)
         else:
             hold = _check_number("FilterConfig", "track_hold", self.track_hold, strict=False)
             set_(self, "track_hold", hold)
-        if self.robot.t1 < self.dt:
+        if self.profile.t1 < self.dt:
             raise ConfigError("RobotProfile.t1 must be at least one control period dt")
 
     @staticmethod
@@ -538,7 +538,7 @@ class FilterConfig:
         tables = {
             "robot": self.profile.to_dict(),
             "weights": asdict(self.weights),
-            "proxemics": asdict(self.proxemics),
+            "proxemics": asdict(cast(ProxemicParams, self.proxemics)),
         }
         text = tomli_w.dumps(_without_none({**top, **tables}))
         if path is not None:

@@ -33,6 +33,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +44,7 @@ from .constraints import Layout, TickData
 from .constraints.base import translational_speed
 from .constraints.braking import BrakingMonitor
 from .prediction import Prediction
+from .proxemics.params import ProxemicParams
 from .proxemics.zones import ZONE_NAMES, zone_index
 from .qp import QPBuilder, prepare_tick
 from .qp_problem import QPProblem
@@ -113,8 +115,9 @@ class SafetyFilter:
         self.config = config if config is not None else FilterConfig()
         cfg = self.config
         self.profile: RobotProfile = cfg.profile
-        self.params = cfg.proxemics
-        self.blocks = cfg.blocks
+        # FilterConfig has filled in these defaults (its fields also take the inputs' types).
+        self.params = cast(ProxemicParams, cfg.proxemics)
+        self.blocks = cast("tuple[int, ...]", cfg.blocks)
         self.prediction = Prediction(
             self.profile, self.params, self.blocks, cfg.dt, cfg.max_people, cfg.native
         )
@@ -123,7 +126,7 @@ class SafetyFilter:
         self._latency = cfg.perception_latency
         self.smoother = CommandSmoother(self.profile, cfg.dt)
         self.monitor = BrakingMonitor(self.profile, cfg.max_people, cfg.native)
-        self.tracks = TrackHold(cfg.track_hold)
+        self.tracks = TrackHold(cast(float, cfg.track_hold))
         self.arrival = ArrivalHold()
         self.stop_model = None
         if cfg.personalization is not None:
@@ -263,7 +266,7 @@ class SafetyFilter:
         if failure:
             self.last_solution = None
             return self._emergency(FilterStatus.STOP, failure, start, record)
-        x = result.x
+        x = cast("NDArray[np.float64]", result.x)  # no failure: solved
         record["x"] = x
         self.last_solution = x
         u0 = np.minimum(np.maximum(x[:nu], low), high)  # the solver's tolerance, not beyond
@@ -296,7 +299,7 @@ class SafetyFilter:
         if result.status is SolveStatus.TIME_LIMIT:
             return (
                 f"late: solver {result.solver} took {result.solve_time * 1e3:.1f} ms, over the "
-                f"{self.config.time_limit * 1e3:g} ms time_limit"
+                f"{cast(float, self.config.time_limit) * 1e3:g} ms time_limit"
             )
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
@@ -329,6 +332,7 @@ class SafetyFilter:
         record: dict,
     ) -> FilterResult:
         """Smooth ``target``, check it with the braking monitor, scale down or stop if needed."""
+        proposal: Proposal | None  # None: no scaled command passes
         proposal = self.smoother.propose(target)
         if data is not None:
             self.monitor.load(data)
