@@ -109,10 +109,12 @@ class KinematicModel:
         self._yaws = np.zeros(n)
         self._jac_t = np.zeros((nvar, 2 * n))
         self._buffer, self._eval = self.function.buffer()
+        array: NDArray[np.float64]
+        # ignores: casadi's stub requires set_arg/set_res's size, numpy declares no Buffer for 3.10
         for i, array in enumerate((self._x0, self._u)):
-            self._buffer.set_arg(i, memoryview(array))
+            self._buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg,arg-type]
         for i, array in enumerate((self._positions, self._yaws, self._jac_t)):
-            self._buffer.set_res(i, memoryview(array))
+            self._buffer.set_res(i, memoryview(array))  # type: ignore[call-arg,arg-type]
 
     def rollout(self, state: NDArray[np.float64], commands: NDArray[np.float64]) -> Rollout:
         """Positions, yaws and Jacobian for block ``commands`` (B, nu) from ``state`` (x, y, yaw).

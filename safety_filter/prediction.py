@@ -211,6 +211,7 @@ def _person_function(
             comfort_row(coeff, offset, d_safety, req_pred, dist_now, keep_comfort, params.phi)
         )
     # speed-limit field where each block starts (the person's current position, Eq. 3-5)
+    field: list[ca.SX] | ca.SX  # the blocks' values, then their column
     field = []
     for b in range(n_blocks):
         dx, dy = points[0, b] - px, points[1, b] - py
@@ -271,6 +272,8 @@ def _combine_function(
     start_jac = ca.SX.sym("start_J", rollout.sparsity_out(6))
     rotation, speed_bound, brake_accel = motion[0], motion[1], motion[2]
     # the field is the minimum over people; its gradient the minimising person's
+    field: list[ca.SX] | ca.SX  # the blocks' values, then their column
+    field_jac: list[ca.SX] | ca.SX
     field, field_jac = [], []
     for b in range(n_blocks):
         best, grad = values[b, 0], gradients[:, b]
@@ -436,10 +439,11 @@ class Prediction:
         self._values = np.zeros(int(ends[-1]))  # every output, in the function's order
         buffer, self._eval = self.function.buffer()
         self._buffer = buffer
+        # ignores: casadi's stub requires set_arg/set_res's size, numpy declares no Buffer for 3.10
         for i, array in enumerate((self.x0, self.commands, self.persons, self.motion)):
-            buffer.set_arg(i, memoryview(array))
+            buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg,arg-type]
         for i, part in enumerate(self._slices.values()):
-            buffer.set_res(i, memoryview(self._values[part]))
+            buffer.set_res(i, memoryview(self._values[part]))  # type: ignore[call-arg,arg-type]
         self.shape = (K, nb, nvar)
         # coefficient columns of each part's rows (comfort: the commands and its slack)
         self._row_widths = {

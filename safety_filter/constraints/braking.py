@@ -143,7 +143,10 @@ def monitor_function(profile: RobotProfile, people: int) -> ca.Function:
     matrix = ca.SX.sym("people", people, BRAKING_COLUMNS)
     motion = ca.SX.sym("motion", 4)
     robot = ca.SX.sym("robot", 3)
-    excess = approach_excess(profile, matrix, *ca.vertsplit(motion), robot[:2], robot[2])
+    speed, accel, rotation, direction = ca.vertsplit(motion)
+    excess = approach_excess(
+        profile, matrix, speed, accel, rotation, direction, robot[:2], robot[2]
+    )
     return ca.Function("braking_monitor", [matrix, motion, robot], [excess], {"cse": True})
 
 
@@ -161,9 +164,10 @@ class BrakingMonitor:
         self._robot = np.zeros(3)
         self._excess = np.zeros(people)
         buffer, self._eval = self.function.buffer()
+        # ignores: casadi's stub requires set_arg/set_res's size, numpy declares no Buffer for 3.10
         for i, array in enumerate((self._people, self._motion, self._robot)):
-            buffer.set_arg(i, memoryview(array))
-        buffer.set_res(0, memoryview(self._excess))
+            buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg,arg-type]
+        buffer.set_res(0, memoryview(self._excess))  # type: ignore[call-arg,arg-type]
         self._buffer = buffer
 
     def load(self, data: TickData) -> None:

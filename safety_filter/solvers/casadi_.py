@@ -12,6 +12,7 @@ import time
 
 import casadi
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ConfigError
 from ..qp_problem import QPProblem
@@ -64,7 +65,8 @@ class CasadiBackend(Backend):
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.plugin = plugin
         self.name = f"casadi:{plugin}"
-        self._conic = None
+        self._conic: casadi.Function | None = None
+        self._P: NDArray[np.float64] | None  # the P gathered into the inputs (from setup)
 
     def setup(self, problem: QPProblem) -> None:
         start = time.perf_counter()
@@ -73,10 +75,13 @@ class CasadiBackend(Backend):
             if problem.pattern is not None
             else np.ones((problem.m, problem.n), bool)
         )
+        # ignores: casadi takes the numpy integers (its stub: int)
         h_sp = casadi.Sparsity.triplet(
-            problem.n, problem.n, *map(list, np.nonzero(problem.P != 0.0))
+            problem.n,
+            problem.n,
+            *map(list, np.nonzero(problem.P != 0.0)),  # type: ignore[arg-type]
         )
-        a_sp = casadi.Sparsity.triplet(problem.m, problem.n, *map(list, np.nonzero(pattern)))
+        a_sp = casadi.Sparsity.triplet(problem.m, problem.n, *map(list, np.nonzero(pattern)))  # type: ignore[arg-type]
         opts = _plugin_options(self.plugin, self.time_limit, self.max_iterations)
         conic = casadi.conic("filter_qp", self.plugin, {"h": h_sp, "a": a_sp}, opts)
         # entries gathered in casadi's (column-major) non-zero order
@@ -86,10 +91,11 @@ class CasadiBackend(Backend):
         self._inputs["lba"][:] = -_INF
         self._outputs = {name: np.zeros(conic.nnz_out(name)) for name in conic.name_out()}
         buffer, self._evaluate = conic.buffer()
+        # ignores: casadi's stub requires set_arg/set_res's size, numpy declares no Buffer for 3.10
         for index, name in enumerate(conic.name_in()):
-            buffer.set_arg(index, memoryview(self._inputs[name]))
+            buffer.set_arg(index, memoryview(self._inputs[name]))  # type: ignore[call-arg,arg-type]
         for index, name in enumerate(conic.name_out()):
-            buffer.set_res(index, memoryview(self._outputs[name]))
+            buffer.set_res(index, memoryview(self._outputs[name]))  # type: ignore[call-arg,arg-type]
         self._buffer, self._conic, self._P = buffer, conic, None
         self._shape = (problem.n, problem.m)
         self.setup_time = time.perf_counter() - start
