@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,7 +68,7 @@ class QPProblem:
 
 def save_problems(path: str | Path, problems: Sequence[QPProblem]) -> None:
     """Write ``problems`` (same shapes or not) to one compressed ``.npz`` file."""
-    arrays: dict[str, np.ndarray] = {"count": np.array(len(problems))}
+    arrays: dict[str, Any] = {"count": np.array(len(problems))}  # arrays, by name
     for i, problem in enumerate(problems):
         for name in ("P", "q", "G", "h", "lb", "ub"):
             arrays[f"{i}/{name}"] = getattr(problem, name)
@@ -87,7 +88,12 @@ def load_problems(path: str | Path) -> list[QPProblem]:
         count = int(data["count"])
         return [
             QPProblem(
-                *(data[f"{i}/{name}"] for name in ("P", "q", "G", "h", "lb", "ub")),
+                data[f"{i}/P"],
+                data[f"{i}/q"],
+                data[f"{i}/G"],
+                data[f"{i}/h"],
+                data[f"{i}/lb"],
+                data[f"{i}/ub"],
                 hard_rows=data[f"{i}/hard_rows"],
                 meta=ast.literal_eval(str(data[f"{i}/meta"])),
                 pattern=data[f"{i}/pattern"] if f"{i}/pattern" in data else None,

@@ -16,6 +16,7 @@ keep DAQP's layout (variables first, then G's rows).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import daqp
 import numpy as np
@@ -47,7 +48,7 @@ class DaqpBackend(Backend):
 
     def __init__(self, *, time_limit: float | None = 0.02, max_iterations: int = 1000) -> None:
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
-        self._model = None
+        self._model: Any = None  # a daqp.Model once set up (daqp has no stubs)
         self._shape: tuple[int, int] | None = None
 
     def _bounds(self, problem: QPProblem) -> tuple[np.ndarray, np.ndarray]:

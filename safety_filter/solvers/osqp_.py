@@ -9,6 +9,7 @@ tolerances are off by ~1e-3 (docs/benchmarking.md section 4).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 import osqp
@@ -43,7 +44,7 @@ class OsqpBackend(Backend):
     ) -> None:
         super().__init__(time_limit=time_limit, max_iterations=max_iterations)
         self.eps = eps
-        self._solver = None
+        self._solver: Any = None  # an osqp.OSQP once set up (osqp has no stubs)
 
     def setup(self, problem: QPProblem) -> None:
         start = time.perf_counter()

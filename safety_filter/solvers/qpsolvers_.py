@@ -7,6 +7,7 @@ solver's data from scratch on every call: simple, but slower than the native bac
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import qpsolvers
 
@@ -39,7 +40,7 @@ class QpsolversBackend(Backend):
         qp = qpsolvers.Problem(
             problem.P, problem.q, problem.G, problem.h, lb=problem.lb, ub=problem.ub
         )
-        kwargs = dict(SETTINGS.get(self.solver, {}))
+        kwargs: dict[str, Any] = dict(SETTINGS.get(self.solver, {}))
         if warm_start is not None:
             kwargs["initvals"] = warm_start
         start = time.perf_counter()
