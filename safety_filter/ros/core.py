@@ -20,12 +20,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ..exceptions import InvalidInputError
 from ..types import Command, Person, RobotState
 from . import convert
 from .convert import TransformLookup
 from .params import NodeParams
+
+if TYPE_CHECKING:
+    from ..filter import FilterResult
 
 #: A translational or yaw speed below this counts as standing still [m/s, rad/s].
 STOPPED = 1e-6
@@ -48,7 +52,7 @@ class TickOutput:
     command: Command | None
     status: str
     reason: str = ""
-    result: object | None = None
+    result: FilterResult | None = None
     input_age: float | None = None
     stamp: float | None = None
 

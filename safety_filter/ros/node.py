@@ -10,6 +10,7 @@ the nominal command's stamp (so its consumer can measure the input-to-output lat
 from __future__ import annotations
 
 import time
+from typing import cast
 
 from ..exceptions import ConfigError, MissingDependencyError, SafetyFilterError
 from ..types import Command
@@ -133,7 +134,7 @@ def make_node(params: NodeParams):
         def _command_message(self, out: TickOutput, stamp):
             if not self.params.enable_stamped_cmd_vel:
                 message = msgs["Twist"]()
-                convert.fill_twist(message, out.command)
+                convert.fill_twist(message, cast(Command, out.command))  # published: set
                 return message
             message = msgs["TwistStamped"]()
             if out.stamp is not None:
@@ -143,7 +144,7 @@ def make_node(params: NodeParams):
             else:
                 message.header.stamp = stamp
             message.header.frame_id = self.params.base_frame_id
-            convert.fill_twist(message.twist, out.command)
+            convert.fill_twist(message.twist, cast(Command, out.command))
             return message
 
         def _diagnostics(self, out: TickOutput, stamp):

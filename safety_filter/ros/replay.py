@@ -20,8 +20,10 @@ import re
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import cast
 
 from ..exceptions import InvalidInputError
+from ..types import Command
 from . import bags
 from .core import NodeCore, TickOutput
 from .params import NodeParams
@@ -240,7 +242,7 @@ def _tick(core, result, store, writer, safe, state, t: float, start: int, nomina
 def _safe_message(store, params: NodeParams, out: TickOutput, stamp_ns: int) -> bytes:
     types = store.types
     vector = types["geometry_msgs/msg/Vector3"]
-    command = out.command
+    command = cast(Command, out.command)  # written only with a command
     twist = types[TWIST](
         linear=vector(x=command.vx, y=command.vy, z=0.0),
         angular=vector(x=0.0, y=0.0, z=command.wz),
