@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from ..exceptions import MissingDependencyError
 
@@ -27,7 +28,7 @@ def rosbags():
     return rosbag2, typesys
 
 
-def typestore():
+def typestore() -> Any:
     """A rosbags typestore of ROS 2 Humble's messages plus people_msgs."""
     _, typesys = rosbags()
     store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)

@@ -10,9 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import ConfigError
+
+if TYPE_CHECKING:
+    from ..config import FilterConfig
 
 #: The node's name, the YAML's top-level key.
 NODE_NAME = "safety_filter"
@@ -109,7 +112,7 @@ class NodeParams:
         """The parameters as a plain mapping."""
         return asdict(self)
 
-    def filter_config(self):
+    def filter_config(self) -> FilterConfig:
         """The :class:`~safety_filter.config.FilterConfig` these parameters select."""
         from ..config import FilterConfig, RobotProfile
 
