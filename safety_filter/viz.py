@@ -307,10 +307,11 @@ def _in_view(point, view: tuple, margin: float) -> bool:
 
 
 def _zone_legend(ax):
+    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = [
+    handles: list[Artist] = [
         Patch(color=ZONE_COLOURS[i], alpha=0.5, label=ZONE_NAMES[i].replace("_", " "))
         for i in range(5)
     ]
