@@ -7,13 +7,14 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from ..exceptions import MissingDependencyError
 
 #: The vendored people_msgs definitions, name -> .msg text (wg-perception/people, branch ros2,
 #: people_msgs 1.3.0: People and Person; the position-measurement messages are not used).
 PEOPLE_MSGS: dict[str, str] = {
-    name: resources.files(__package__).joinpath("msg", f"{name}.msg").read_text("utf-8")
+    name: resources.files(__package__).joinpath("msg").joinpath(f"{name}.msg").read_text("utf-8")
     for name in ("Person", "People")
 }
 
@@ -27,7 +28,7 @@ def rosbags():
     return rosbag2, typesys
 
 
-def typestore():
+def typestore() -> Any:
     """A rosbags typestore of ROS 2 Humble's messages plus people_msgs."""
     _, typesys = rosbags()
     store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
