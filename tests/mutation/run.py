@@ -191,7 +191,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "safety_filter/prediction.py",
         "    return ca.fmax(linear, ca.fmax(ca.cos(abs_alpha), 0.0))",
         "    return linear",
-        (T_PROPS, T_ORACLE),
+        ("tests/test_model_agreement.py", T_PROPS, T_ORACLE),
     ),
     Mutation(
         "footprint-ignored-in-required-distance",
