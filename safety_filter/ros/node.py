@@ -193,6 +193,11 @@ def main(params: NodeParams, ros_args: list[str]) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # rclpy can fail to take a message whose context SIGINT has just shut down (seen under
+        # load, as in other rclpy nodes); only then is it the end of a clean shutdown.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             if rclpy.ok():
