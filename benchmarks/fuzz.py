@@ -311,14 +311,15 @@ def run_robot(robot: str, ticks: int, seed: int, corrupt: float = 0.15) -> Tally
             if step % 20 == 0:
                 nominal = _planner(rng, profile, robot_state, true_people)
             tick_time = None if untimed else t
+            absurd = step == 0 and first_velocity is not None
+            absurd = absurd and math.hypot(*world_velocity) > 10 * profile.max_speed
             inputs = (nominal, robot_state, seen, tick_time, False, False, "clean")
-            if step == 0 and first_velocity is not None:
-                absurd = math.hypot(*first_velocity) > 10 * profile.max_speed
-                inputs = (*inputs[:4], absurd, False, "moving at the start")
             if rng.random() < corrupt:
                 inputs = _corrupt(rng, nominal, robot_state, seen, tick_time, last_t, profile)
                 tally.corrupted += 1
             n_in, r_in, p_in, t_in, must_reject, strict, label = inputs
+            if absurd:  # a corruption on top of an absurd measured velocity is still bad input
+                must_reject, label = True, f"moving absurdly fast at the start, {label}"
             try:
                 if strict:
                     with warnings.catch_warnings():
@@ -364,7 +365,7 @@ def _judge(tally, limits, out, status, history, nominal, must_reject, label, pre
     if must_reject and status != "invalid_input":
         tally.flag("silent_pass", f"{label}: status {status}")
     if not must_reject and status == "invalid_input":
-        tally.flag("false_reject", f"{label}")
+        tally.flag("false_reject", f"{label}: {result.reason}")
     if status in STOPS and history:
         grew = np.abs(out) > np.abs(previous) + TOLERANCE
         crossed = out * previous < -(TOLERANCE**2)
