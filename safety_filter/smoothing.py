@@ -57,6 +57,11 @@ class Proposal:
     cut: bool = False
 
 
+def _clip(value: NDArray[np.float64], low, high) -> NDArray[np.float64]:
+    """``np.clip`` for low <= high, without its overhead on these tiny per-axis arrays."""
+    return np.minimum(np.maximum(value, low), high)
+
+
 def direction_box(
     velocity: NDArray[np.float64],
     target: NDArray[np.float64],
@@ -90,7 +95,7 @@ def feasible_acceleration(
     leaves [low, high] (a^2 / (2 j) <= gap in the direction of a), within +-accel_limit."""
     up = np.sqrt(2.0 * jerk_limit * np.maximum(high - velocity, 0.0))
     down = np.sqrt(2.0 * jerk_limit * np.maximum(velocity - low, 0.0))
-    return np.clip(acceleration, -np.minimum(down, accel_limit), np.minimum(up, accel_limit))
+    return _clip(acceleration, -np.minimum(down, accel_limit), np.minimum(up, accel_limit))
 
 
 class CommandSmoother:
@@ -147,7 +152,7 @@ class CommandSmoother:
 
     def propose(self, target: NDArray[np.float64]) -> Proposal:
         """The next command towards ``target`` (nu,) within the normal limits."""
-        target = np.clip(np.asarray(target, dtype=float), self.lower, self.upper)
+        target = _clip(np.asarray(target, dtype=float), self.lower, self.upper)
         return self._step(target, emergency=False)
 
     def propose_stop(self) -> Proposal:
@@ -162,7 +167,7 @@ class CommandSmoother:
     def _step(self, target: NDArray[np.float64], *, emergency: bool) -> Proposal:
         accel_limit, jerk_limit = self._limits[emergency]
         low, high = direction_box(self.velocity, target, self.lower, self.upper, stop=emergency)
-        limited = np.clip(self.acceleration, -accel_limit, accel_limit)
+        limited = _clip(self.acceleration, -accel_limit, accel_limit)
         start = feasible_acceleration(self.velocity, limited, low, high, accel_limit, jerk_limit)
         inp = self._emergency if emergency else self._normal
         inp.current_velocity = self.velocity.tolist()
@@ -179,7 +184,7 @@ class CommandSmoother:
         if not ok:  # the last line: an acceleration-limited step, plain arithmetic
             move = np.clip(target - self.velocity, -accel_limit * self.dt, accel_limit * self.dt)
             velocity, acceleration = self.velocity + move, move / self.dt
-        inside = np.clip(velocity, low, high)
+        inside = _clip(velocity, low, high)
         cut = bool((start != limited).any() or (inside != velocity).any())
         acceleration = np.where(inside == velocity, acceleration, 0.0)
         return Proposal(inside, acceleration, ok, strong=emergency, cut=cut)
