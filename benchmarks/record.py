@@ -31,8 +31,10 @@ from safety_filter import FilterConfig, SafetyFilter
 from safety_filter.sim import scenarios
 from safety_filter.types import Person, RobotState
 
-#: The dense scene used for the crowd sets (in ``<repo>/../shared/data/pedestrians``).
+#: The dense scene used for the crowd sets.
 CROWD_FILE = "students001.txt"
+#: Where the project's ETH/UCY data lies beside a source checkout (a developer tool may read it).
+SHARED_PEDESTRIANS = Path(__file__).resolve().parents[2] / "shared" / "data" / "pedestrians"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,8 +103,10 @@ def nearest(people: Sequence[Person], robot: RobotState, limit: int | None) -> l
 
 
 def crowd_file() -> Path | None:
-    """The dense shared scene when present (None: the simulator's default crowd)."""
-    path = scenarios.shared_pedestrian_dir() / CROWD_FILE
+    """The dense ETH/UCY scene when present (None: the simulator's default crowd): from
+    ``$SAFETY_FILTER_PEDESTRIANS``, else the project's shared data beside a source checkout."""
+    directory = scenarios.shared_pedestrian_dir() or SHARED_PEDESTRIANS
+    path = directory / CROWD_FILE
     return path if path.is_file() else None
 
 

@@ -2,8 +2,8 @@
 
 Replayed people do not react to the robot: they can walk into it, so the count of ticks inside a
 safety distance while approaching is not always 0 here (the robot brakes as hard as it can).
-Uses an ETH/UCY file when given (e.g. ../shared/data/pedestrians/students003.txt), else the
-default crowd (the shared Zara file in a source checkout, otherwise the bundled synthetic crowd).
+Uses an ETH/UCY file when given (a path to e.g. students003.txt), else the default crowd
+(Zara from the directory $SAFETY_FILTER_PEDESTRIANS names, else the bundled synthetic crowd).
 
 Run: python examples/04_replay_crowd.py [TRAJECTORY_FILE]
 """

@@ -8,10 +8,16 @@ tests/test_native.py compiles a small one). Subprocesses inherit the setting.
 import os
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("SAFETY_FILTER_NATIVE", "off")
+# The project's ETH/UCY data beside the checkout (tests skip what needs it when it is absent).
+os.environ.setdefault(
+    "SAFETY_FILTER_PEDESTRIANS",
+    str(Path(__file__).resolve().parents[2] / "shared" / "data" / "pedestrians"),
+)
 
 
 @pytest.fixture

@@ -82,13 +82,15 @@ WARM_UP: float = 1.0
 
 def crowd_line(people_file: str) -> str:
     """Which crowd a crowd-replay run replayed: a recorded file or the bundled synthetic one."""
-    from ..sim.scenarios import BUNDLED_CROWD, shared_pedestrian_dir
+    from ..sim.scenarios import BUNDLED_CROWD, PEDESTRIANS_ENV, shared_pedestrian_dir
 
     path = Path(people_file)
     if path.name == BUNDLED_CROWD:
+        directory = shared_pedestrian_dir()
+        where = f"not in {directory}" if directory else f"not given (${PEDESTRIANS_ENV} is unset)"
         return (
             f"replayed crowd: the bundled synthetic crowd ({BUNDLED_CROWD}), because the ETH/UCY "
-            f"files are not in {shared_pedestrian_dir()} (give one with --people-file)"
+            f"files are {where} (give one with --people-file)"
         )
     return f"replayed crowd: recorded pedestrians from {path.name} ({path})"
 

@@ -14,8 +14,8 @@ paper's A = 1 m/s) and knows nothing about people: keeping the distances is the 
   2 m to the side and rejoin the line 8 m ahead.
 - ``group``: four reactive (social-force) walkers cross the robot's path together.
 - ``crowd-replay``: the robot crosses a recorded scene along its long side: by default the ETH/UCY
-  ``crowds_zara01`` file from ``<repo>/../shared/data/pedestrians`` when present, else the
-  bundled synthetic crowd; replay starts at the busiest window of the run's length.
+  ``crowds_zara01`` file from the directory ``$SAFETY_FILTER_PEDESTRIANS`` names, when it is
+  there, else the bundled synthetic crowd; replay starts at the busiest window of the run's length.
 
 A run ends at the scenario's duration, or earlier once it has settled: the robot at rest for
 :data:`SETTLE_TIME` with the engaged person at rest (approach scenarios) or at its goal.
@@ -24,6 +24,7 @@ A run ends at the scenario's duration, or earlier once it has settled: the robot
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -46,22 +47,25 @@ from .trajectories import Tracks, read_tracks
 ROBOTS: tuple[str, ...] = ("scout_mini", "go1")
 #: How long the robot must be at rest before a run counts as settled [s].
 SETTLE_TIME: float = 1.0
-#: The shared ETH/UCY file crowd-replay uses by default, when the shared data is present.
+#: Environment variable naming a directory of ETH/UCY files (the crowd-replay default's source).
+PEDESTRIANS_ENV: str = "SAFETY_FILTER_PEDESTRIANS"
+#: The ETH/UCY file crowd-replay uses by default, when that directory holds it.
 DEFAULT_REPLAY_FILE: str = "crowds_zara01.txt"
-#: The bundled synthetic crowd (CSV track format), used when the shared data is absent.
+#: The bundled synthetic crowd (CSV track format), used when no ETH/UCY file is found.
 BUNDLED_CROWD: str = "synthetic_crowd.csv"
 
 
-def shared_pedestrian_dir() -> Path:
-    """``<repo>/../shared/data/pedestrians`` for a source checkout (may not exist)."""
-    return Path(__file__).resolve().parents[3] / "shared" / "data" / "pedestrians"
+def shared_pedestrian_dir() -> Path | None:
+    """The directory of ETH/UCY files named by ``$SAFETY_FILTER_PEDESTRIANS`` (None: unset)."""
+    value = os.environ.get(PEDESTRIANS_ENV)
+    return Path(value) if value else None
 
 
 def default_crowd_file() -> Path:
-    """The shared ETH/UCY file when present, else the bundled synthetic crowd."""
-    shared = shared_pedestrian_dir() / DEFAULT_REPLAY_FILE
-    if shared.is_file():
-        return shared
+    """The ETH/UCY file from :func:`shared_pedestrian_dir` when there, else the bundled crowd."""
+    directory = shared_pedestrian_dir()
+    if directory is not None and (directory / DEFAULT_REPLAY_FILE).is_file():
+        return directory / DEFAULT_REPLAY_FILE
     return Path(str(resources.files("safety_filter.data") / BUNDLED_CROWD))
 
 
