@@ -138,6 +138,7 @@ class SafetyFilter:
             self.stop_model = RubberSheet.load(cfg.personalization)
         self._lower = np.asarray(self.profile.min_velocity)
         self._upper = np.asarray(self.profile.max_velocity)
+        self._boxes = _command_boxes(self._lower, self._upper, self.config.allow_reverse)
         self._shift = _shifted_blocks(self.builder.layout)
         self._translational = list(self.profile.translational_axes)
         self._hard_rows = _hard_prefix(self.builder.hard_rows)
@@ -293,14 +294,7 @@ class SafetyFilter:
         ``allow_reverse``, the nominal's direction of travel: vx in [0, max] unless the nominal
         reverses (then [min, 0]). Sideways and yaw are left free: a side-step or a turn away
         is an evasive move, not a drive into what forward-facing sensors cannot see."""
-        if self.config.allow_reverse:
-            return self._lower, self._upper
-        low, high = self._lower.copy(), self._upper.copy()
-        if u_nom[0] < 0.0:
-            high[0] = 0.0
-        else:
-            low[0] = 0.0
-        return low, high
+        return self._boxes[bool(u_nom[0] < 0.0)]
 
     def _failure(self, problem: QPProblem, result: SolveResult) -> str:
         if result.status is SolveStatus.TIME_LIMIT:
@@ -407,6 +401,19 @@ class SafetyFilter:
         if self.profile.nu == 2:
             return Command(float(velocity[0]), 0.0, float(velocity[1]))
         return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
+
+
+def _command_boxes(lower, upper, allow_reverse: bool) -> dict[bool, tuple[NDArray, NDArray]]:
+    """The command boxes of :meth:`SafetyFilter._command_box`, keyed by "the nominal reverses";
+    read-only arrays (shared by every tick)."""
+    forward_low, reverse_high = lower.astype(float), upper.astype(float)
+    if not allow_reverse:
+        forward_low[0], reverse_high[0] = 0.0, 0.0
+    boxes = {False: (forward_low, upper.astype(float)), True: (lower.astype(float), reverse_high)}
+    for box in boxes.values():
+        for array in box:
+            array.flags.writeable = False
+    return boxes
 
 
 def _plain_stop(smoother: CommandSmoother, profile: RobotProfile, dt: float) -> Proposal:
