@@ -243,6 +243,7 @@ FIGURES = (
     ("max_us", "max", 9),
     ("cpu_med", "cpu_median", 8),
     ("cpu_p99", "cpu_p99", 8),
+    ("cpu_max", "cpu_max", 8),
     ("build", "build_median", 7),
     ("solve", "solve_median", 7),
     ("x_solve", "solve_ratio", 7),
