@@ -29,6 +29,7 @@ _LAZY = {
     "GroupRules": ".groups",
     "AttentionRules": ".proxemics.attention",
     "EquilibriumRules": ".arrival",
+    "FacingRules": ".facing",
     "HabituationRules": ".habituation",
 }
 
@@ -44,6 +45,7 @@ __all__ = [
     "Command",
     "ConfigError",
     "EquilibriumRules",
+    "FacingRules",
     "FilterConfig",
     "FilterResult",
     "GroupRules",

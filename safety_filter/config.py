@@ -24,6 +24,7 @@ import tomli_w
 
 from .arrival import EquilibriumRules
 from .exceptions import ConfigError
+from .facing import FacingRules
 from .groups import GroupRules
 from .habituation import HabituationRules
 from .proxemics.attention import AttentionRules
@@ -428,6 +429,10 @@ class FilterConfig:
             against the nominal's direction it makes) when they come closer, and approaches
             again after a dwell when they step back. None = the arrival hold (docs/filter.md
             section 11): it holds at the reached target and never backs off.
+        facing: rules for the robot at an engaged group's boundary
+            (:class:`~safety_filter.facing.FacingRules`): at rest there, it turns in place to
+            face the group's o-space centre (Kendon's F-formation; docs/filter.md section 11).
+            Needs ``groups``. None = off: the heading is the one the nominal leaves.
     """
 
     robot: str | RobotProfile = "scout_mini"
@@ -451,6 +456,7 @@ class FilterConfig:
     attention: AttentionRules | None = field(default_factory=AttentionRules)
     speed_rule: str = "paper"
     equilibrium: EquilibriumRules | None = field(default_factory=EquilibriumRules)
+    facing: FacingRules | None = field(default_factory=FacingRules)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -523,6 +529,7 @@ class FilterConfig:
             ("groups", GroupRules),
             ("attention", AttentionRules),
             ("equilibrium", EquilibriumRules),
+            ("facing", FacingRules),
             ("habituation", HabituationRules),
         )
         for name, rules in optional_rules:  # None (off), the rules, or a TOML table of them
@@ -563,7 +570,7 @@ class FilterConfig:
             data["weights"] = Weights(**data["weights"])
         if isinstance(data.get("proxemics"), dict):
             data["proxemics"] = ProxemicParams().with_(**data["proxemics"])
-        for optional in ("groups", "attention", "equilibrium"):  # TOML has no None: false = off
+        for optional in ("groups", "attention", "equilibrium", "facing"):  # TOML: false = off
             if data.get(optional) is False:
                 data[optional] = None
         return cls(**data)
@@ -609,6 +616,7 @@ class FilterConfig:
             "groups": False if self.groups is None else asdict(self.groups),
             "attention": False if self.attention is None else asdict(self.attention),
             "equilibrium": False if self.equilibrium is None else asdict(self.equilibrium),
+            "facing": False if self.facing is None else asdict(self.facing),
         }
         text = tomli_w.dumps(_without_none({**top, **tables}))
         if path is not None:

@@ -56,7 +56,9 @@ class Diagnostics(TypedDict):
     nothing); acceleration_cut: the shaping cut the acceleration (a jerk step) to avoid a
     reversal through zero or an overshoot of the velocity range; backing_off: the equilibrium
     rule backs off from the engaged person, the one case in which vx may oppose the nominal
-    (bounded by its back_off_speed, :mod:`.arrival`); active_constraints: rows at
+    (bounded by its back_off_speed, :mod:`.arrival`); facing: the facing rule set the command
+    tracked, the robot at an engaged group's boundary turns to (or keeps) face its o-space
+    centre (:mod:`.facing`); active_constraints: rows at
     their bound per part; max_slack; people: the considered people; ignored_people: ids beyond
     their public zone or beyond K; held_people: ids missing from this tick's input, held from
     their last sighting (:mod:`.tracks`); groups: the groups the robot keeps out of (kind,
@@ -73,6 +75,7 @@ class Diagnostics(TypedDict):
     fallback: str
     acceleration_cut: bool
     backing_off: bool
+    facing: bool
     active_constraints: dict[str, int]
     max_slack: float
     people: list[PersonDiagnostics]
@@ -116,6 +119,7 @@ class TickRecord:
     fallback: str = ""
     acceleration_cut: bool = False
     backing_off: bool = False
+    facing: bool = False
     build_time: float = 0.0
     solve_time: float = 0.0
     tick_time: float = 0.0
@@ -136,6 +140,7 @@ def diagnostics(record: TickRecord) -> Diagnostics:
         fallback=record.fallback,
         acceleration_cut=record.acceleration_cut,
         backing_off=record.backing_off,
+        facing=record.facing,
         active_constraints={},
         max_slack=0.0,
         people=[],

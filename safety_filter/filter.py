@@ -52,6 +52,7 @@ from .constraints import Layout, motion_limits, parts_for
 from .constraints.base import translational_speed
 from .diagnostics import Diagnostics, StageClock, TickRecord, diagnostics
 from .exceptions import HabituationFileError
+from .facing import Facing
 from .fallback import emergency_step
 from .groups import Group, GroupRules, find_groups
 from .habituation import Habituation, person_calm
@@ -149,6 +150,10 @@ class SafetyFilter:
         if cfg.equilibrium is not None:
             min_vx = float(self.profile.min_velocity[0])
             self.arrival = Equilibrium(cfg.equilibrium, self.profile.nu, min_vx, cfg.dt)
+        self.facing: Facing | None = None  # the engaged group's o-space centre (.facing)
+        if cfg.facing is not None and cfg.groups is not None:
+            reach = self.profile.footprint_radius
+            self.facing = Facing(cfg.facing, self.profile.nu, reach, cfg.dt)
         stop_model = None
         if cfg.personalization is not None:
             from .proxemics.personalization import RubberSheet
@@ -185,6 +190,8 @@ class SafetyFilter:
         self.smoother.reset()
         self.tracks.reset()
         self.arrival.reset()
+        if self.facing is not None:
+            self.facing.reset()
         if self.habituation is not None:
             self.habituation.close()  # the encounters in progress end here
         self.last_problem: QPProblem | None = None
@@ -317,6 +324,8 @@ class SafetyFilter:
         box_low = low[0]
         reference, low, high = self.arrival.reference(u_nom, low, high, state)
         record.backing_off = bool(low[0] < box_low)  # vx may reverse: the one exception
+        if self.facing is not None and not record.backing_off:  # at an engaged group: turn
+            reference, record.facing = self.facing.reference(reference, state)
         target = np.minimum(np.maximum(reference, low), high)
         record.holding = frozenset(self.arrival.held)
 
@@ -355,12 +364,15 @@ class SafetyFilter:
                     chosen=tuple(chosen.tolist()),
                 )
         record.data = data
+        speed = translational_speed(self.smoother.velocity, profile)
         self.arrival.after_tick(
             self._last_t,
             state,
-            translational_speed(self.smoother.velocity, profile),
+            speed,
             [] if data is None else _engaged(data, people, self.model.persons, self.params),
         )
+        if self.facing is not None:
+            self.facing.after_tick(self._last_t, state, speed, record.groups)
         if data is None:  # nobody inside a public zone: no QP
             self.last_problem, self.last_solution = None, None
             record.build_time = clock.mark("people") - start
@@ -399,8 +411,10 @@ class SafetyFilter:
 
     def _nobody(self, nominal: Command, clock: StageClock, record: TickRecord) -> FilterResult:
         """The tick without people: the nominal clamped to the command box, shaped; the plan
-        and the arrival hold are forgotten."""
+        and the arrival hold and the facing rule's group are forgotten."""
         self.arrival.reset()
+        if self.facing is not None:
+            self.facing.reset()
         self.last_problem, self.last_solution = None, None
         vx, vy, wz = nominal.vx, nominal.vy, nominal.wz
         u_nom = (vx, wz) if self.profile.nu == 2 else (vx, vy, wz)

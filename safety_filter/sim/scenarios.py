@@ -53,6 +53,10 @@ from .trajectories import Tracks, read_tracks
 ROBOTS: tuple[str, ...] = ("scout_mini", "go1")
 #: How long the robot must be at rest before a run counts as settled [s].
 SETTLE_TIME: float = 1.0
+#: Largest |yaw rate| [rad/s] of a robot at rest: a robot turning in place has not settled (0.25:
+#: above the yaw jitter of a robot at rest before a noisily tracked person, 0.17 rad/s in
+#: step-closer; the facing turn, docs/filter.md section 11, is faster until nearly done).
+STOP_YAW_RATE: float = 0.25
 #: Environment variable naming a directory of ETH/UCY files (the crowd-replay default's source).
 PEDESTRIANS_ENV: str = "SAFETY_FILTER_PEDESTRIANS"
 #: The ETH/UCY file crowd-replay uses by default, when that directory holds it.
@@ -125,8 +129,9 @@ class Scenario:
 
 
 class Settled:
-    """``until`` test: robot at rest for ``hold`` [s] after moving, with the engaged person at
-    rest (``engaged=True``) or the robot within ``tolerance`` [m] of ``goal``; not before
+    """``until`` test: robot at rest (translation below :data:`STOP_SPEED`, yaw rate below
+    :data:`STOP_YAW_RATE`) for ``hold`` [s] after moving, with the engaged person at rest
+    (``engaged=True``) or the robot within ``tolerance`` [m] of ``goal``; not before
     ``ready(t)`` holds (when given)."""
 
     def __init__(
@@ -145,7 +150,7 @@ class Settled:
 
     def __call__(self, state: SimState) -> bool:
         speed = math.hypot(*state.robot.velocity)
-        if speed >= STOP_SPEED:
+        if speed >= STOP_SPEED or abs(state.robot.yaw_rate) >= STOP_YAW_RATE:
             self.moved, self.rest_since = True, None
             return False
         if not self.moved or (self.ready is not None and not self.ready(state.t)):
@@ -240,9 +245,8 @@ def _conversation(ctx: ScenarioContext) -> ScenarioSetup:
     return ScenarioSetup(_START, people, _go_to(ctx, goal), goal)
 
 
-def _approach_group(ctx: ScenarioContext) -> ScenarioSetup:
-    """The ``conversation`` group; the robot is sent to its member on the far side, who faces it
-    across the o-space: it stops at the group's boundary, outside the o-space."""
+def _engaged_group(ctx: ScenarioContext, engaged: int) -> ScenarioSetup:
+    """The ``conversation`` group, the robot sent to its member ``engaged`` (0: the far side)."""
     centre = (6.0, 0.0)
     side = CONVERSATION_GAP + 2 * DEFAULT_GROUP_RULES.body_radius
     radius = side / math.sqrt(3.0)
@@ -250,9 +254,23 @@ def _approach_group(ctx: ScenarioContext) -> ScenarioSetup:
     for k in range(3):
         angle = 2 * math.pi * k / 3
         x, y = centre[0] + radius * math.cos(angle), centre[1] + radius * math.sin(angle)
-        people.append(Standing(k + 1, (x, y), heading=angle + math.pi, engaged=k == 0))
+        people.append(Standing(k + 1, (x, y), heading=angle + math.pi, engaged=k == engaged))
     planner = GoToGoal(ENGAGED, ctx.cruise_speed, ctx.holonomic, tolerance=0.0, slow_radius=0.0)
     return ScenarioSetup(_START, people, planner, engaged=True)
+
+
+def _approach_group(ctx: ScenarioContext) -> ScenarioSetup:
+    """The ``conversation`` group; the robot is sent to its member on the far side, who faces it
+    across the o-space: it stops at the group's boundary, outside the o-space, facing its
+    centre on the way there."""
+    return _engaged_group(ctx, 0)
+
+
+def _approach_group_near(ctx: ScenarioContext) -> ScenarioSetup:
+    """The ``conversation`` group; the robot is sent to the member on its left of the gap: it
+    stops beside the group heading for them, about 35 degrees off the o-space centre, then
+    turns in place to face the centre (the facing rule, docs/filter.md section 11)."""
+    return _engaged_group(ctx, 1)
 
 
 def _walking_group(ctx: ScenarioContext) -> ScenarioSetup:
@@ -430,6 +448,12 @@ SCENARIOS: dict[str, Scenario] = {
             _approach_group,
         ),
         Scenario(
+            "approach-group-near",
+            "the robot is sent to the near member of a talking group and turns to face its centre",
+            25.0,
+            _approach_group_near,
+        ),
+        Scenario(
             "approach-from-behind",
             "the robot passes a person from behind (they face away from it)",
             25.0,
@@ -601,6 +625,7 @@ __all__ = [
     "ROBOTS",
     "SCENARIOS",
     "SETTLE_TIME",
+    "STOP_YAW_RATE",
     "STEP_LENGTH",
     "STEP_NOISE",
     "Scenario",

@@ -1,0 +1,196 @@
+"""The robot at an engaged group's boundary turns in place to face the group's o-space centre.
+
+Kendon's F-formation (A. Kendon, *Conducting Interaction*, Cambridge University Press 1990,
+chapter 7): the members of a conversation orient their bodies towards a shared space, the
+o-space, and whoever joins takes a place on its rim facing into it. The filter approaches a
+group that holds the engaged person as a unit and stops at its boundary (docs/groups.md
+section 6); this rule, :class:`Facing` (``FilterConfig.facing``, docs/filter.md section 11),
+then turns the robot in place until it faces the group's o-space centre:
+
+- it applies while the robot is at rest (translational speed at most
+  :data:`~.arrival.STILL_SPEED`) with its footprint within :attr:`FacingRules.boundary` of
+  the o-space disc of a conversational group that holds the engaged person, and while the command
+  it tracks does not lead away from the group (a translation pointing away from the centre or
+  across passes unchanged: the planner is sending the robot elsewhere);
+- a turn starts when the heading error ``e`` to the smoothed centre exceeds
+  :attr:`FacingRules.deadband` and ends once ``|e|`` is within half of it; from the turn's
+  start the command's translation is 0, its yaw rate ``sign(e) min(max_yaw_rate, gain |e|)``
+  while turning and 0 between turns, so neither the tracker's noise nor the planner's own
+  heading turns a robot that faces the group. A robot that stopped facing the centre already
+  is left alone (the rule never acted: the command passes unchanged).
+
+It is updated after a tick's groups are found and acts from the next tick, like the rules of
+:mod:`.arrival`; it reads only the groups, the robot's state and the tick time (never the wall
+clock). It adds no translation and safety does not depend on it: the QP with its hard rows, the
+braking monitor and the shaping apply to the turn like to any other command.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .arrival import STILL_SPEED
+from .exceptions import ConfigError
+from .groups import Group
+
+#: How long [s] the rule keeps an engaged group's centre while the detector does not report the
+#: group (noise can break the F-formation test for a tick; 10 ticks at 20 Hz).
+GROUP_HOLD = 0.5
+#: A reported centre farther than this [m] from the remembered one is a different group: the
+#: smoothing starts again from it.
+NEW_GROUP_DISTANCE = 0.5
+
+
+@dataclass(frozen=True)
+class FacingRules:
+    """Settings of the facing rule (:class:`Facing`, docs/filter.md section 11), SI units.
+
+    Attributes:
+        max_yaw_rate: largest yaw rate [rad/s] of the turn (0.5: a quarter turn in about 3 s, a
+            calm turn next to people; the QP's limits near people are lower bounds on it).
+        gain: the turn's yaw rate is ``min(max_yaw_rate, gain * |error|)`` for the heading error
+            [rad] to the o-space centre [1/s] (2.0: the last quarter of a radian slows down).
+        deadband: the largest heading error [rad] at which the robot counts as facing the
+            centre: a turn starts beyond it and ends within half of it (0.10: 5.7 degrees, over
+            ten standard deviations of the smoothed centre's bearing under 5 cm tracker noise).
+        smoothing: time constant [s] of the first-order low-pass of the o-space centre and
+            radius the rule reads (0: the detector's). 1.0: a conversation's o-space stands
+            still, but the detector's centre jumps by about 0.15 m when tracker noise drops a
+            member for a tick (a pair's centre instead of the three's); smoothed, 5 cm of
+            position noise moves the bearing from 1.5 m by about half a degree.
+        boundary: the robot is at the group's boundary while its footprint is within this [m]
+            of the o-space disc (1.0: the members' ring, the p-space, two body radii of
+            :attr:`~.groups.GroupRules.body_radius` wide, and as much again outside it, where
+            a member's safety distance or the engaged member's personalized distance stops the
+            robot first: 0.36-0.46 m in scenario ``approach-group-near``, up to 0.52 m under
+            5 cm of tracker noise).
+    """
+
+    max_yaw_rate: float = 0.5
+    gain: float = 2.0
+    deadband: float = 0.10
+    smoothing: float = 1.0
+    boundary: float = 1.0
+
+    def __post_init__(self) -> None:
+        bounds = {
+            "max_yaw_rate": (0.0, 4.0),
+            "gain": (0.0, 20.0),
+            "deadband": (0.0, 0.5),
+            "smoothing": (0.0, 5.0),
+            "boundary": (0.0, 3.0),
+        }
+        for item in fields(self):
+            value = getattr(self, item.name)
+            low, high = bounds[item.name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"FacingRules.{item.name}: expected a number, got {value!r}")
+            if not (math.isfinite(value) and low <= value <= high):
+                raise ConfigError(
+                    f"FacingRules.{item.name}: expected a value in [{low:g}, {high:g}], "
+                    f"got {value}"
+                )
+        for name in ("max_yaw_rate", "gain", "deadband"):
+            if getattr(self, name) <= 0.0:
+                raise ConfigError(f"FacingRules.{name}: must be > 0")
+
+
+class Facing:
+    """The facing rule for one robot (see the module docstring and docs/filter.md).
+
+    Args:
+        rules: its settings. nu: command axes (2: unicycle vx, wz; 3: holonomic vx, vy, wz).
+        reach: the footprint's farthest corner from the reference point [m] (as the group rows).
+        dt: control period [s], the tick time step when the filter gets no time.
+    """
+
+    def __init__(self, rules: FacingRules, nu: int, reach: float, dt: float) -> None:
+        self.rules = rules
+        self.nu = nu
+        self.reach = float(reach)
+        self.dt = float(dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the group."""
+        self.centre: NDArray[np.float64] | None = None  # smoothed o-space centre [m]
+        self.radius = 0.0  # its smoothed o-space radius [m]
+        self.seen = 0.0  # tick time the group was last reported [s]
+        self.turning = False  # turning towards the centre
+        self.acted = False  # turned since it came to rest there: the rule holds the heading
+        self._time: float | None = None
+
+    def error(self, state: NDArray) -> float:
+        """Heading error [rad] in (-pi, pi] from the robot ``state`` (x, y, yaw) to the centre."""
+        assert self.centre is not None
+        bearing = math.atan2(self.centre[1] - state[1], self.centre[0] - state[0])
+        return math.remainder(bearing - float(state[2]), math.tau)
+
+    def reference(
+        self, reference: NDArray[np.float64], state: NDArray
+    ) -> tuple[NDArray[np.float64], bool]:
+        """The command the QP tracks from ``reference`` (nu,) and the robot ``state`` (x, y,
+        yaw), and whether the rule replaced it: once it has started a turn at the group's
+        boundary, a ``reference`` that does not lead away from the group has its translation
+        replaced by 0 and its yaw rate by the turn's (0 between turns); otherwise ``reference``
+        unchanged."""
+        if not self.acted or self.centre is None:
+            return reference, False
+        c, s = math.cos(float(state[2])), math.sin(float(state[2]))
+        lateral = float(reference[1]) if self.nu == 3 else 0.0
+        world = (c * reference[0] - s * lateral, s * reference[0] + c * lateral)
+        if world != (0.0, 0.0):
+            towards = (self.centre[0] - state[0], self.centre[1] - state[1])
+            if world[0] * towards[0] + world[1] * towards[1] <= 0.0:
+                return reference, False  # the planner leads away from the group
+        out = np.zeros(self.nu)
+        if self.turning:
+            error = self.error(state)
+            rate = min(self.rules.max_yaw_rate, self.rules.gain * abs(error))
+            out[-1] = math.copysign(rate, error)
+        return out, True
+
+    def after_tick(
+        self, t: float | None, state: NDArray, speed: float, groups: Sequence[Group]
+    ) -> None:
+        """After a tick at time ``t`` [s] (None: one control period after the last), robot
+        ``state`` (x, y, yaw), translational ``speed`` [m/s] and the tick's ``groups``: smooth
+        the nearest engaged conversation's centre, decide whether the rule applies and whether
+        the robot turns."""
+        now = float(t) if t is not None else 0.0 if self._time is None else self._time + self.dt
+        step, self._time = (0.0 if self._time is None else max(now - self._time, 0.0)), now
+        position = np.array(state[:2], dtype=float)
+        engaged = [g for g in groups if g.engaged and g.kind == "conversation"]
+        if engaged:
+            group = min(engaged, key=lambda g: math.dist(g.centre, position))
+            centre = np.array(group.centre, dtype=float)
+            if self.centre is None or math.dist(centre, self.centre) > NEW_GROUP_DISTANCE:
+                self.centre, self.radius = centre, group.radius
+            else:
+                tau = self.rules.smoothing
+                gain = 1.0 if tau <= 0.0 else -math.expm1(-step / tau)
+                self.centre += gain * (centre - self.centre)
+                self.radius += gain * (group.radius - self.radius)
+            self.seen = now
+        elif self.centre is not None and now - self.seen > GROUP_HOLD:
+            self.centre = None
+        ready = False
+        if self.centre is not None:
+            gap = math.dist(position, self.centre) - self.radius - self.reach
+            ready = speed <= STILL_SPEED and gap <= self.rules.boundary
+        if not ready:
+            self.turning = self.acted = False
+            return
+        error = abs(self.error(state))
+        if error > self.rules.deadband:
+            self.turning = self.acted = True
+        elif error <= self.rules.deadband / 2:
+            self.turning = False
+
+
+__all__ = ["GROUP_HOLD", "NEW_GROUP_DISTANCE", "Facing", "FacingRules"]
