@@ -12,12 +12,12 @@ then turns the robot in place until it faces the group's o-space centre:
   the o-space disc of a conversational group that holds the engaged person, and while the command
   it tracks does not lead away from the group (a translation pointing away from the centre or
   across passes unchanged: the planner is sending the robot elsewhere);
-- a turn starts when the heading error ``e`` to the smoothed centre exceeds
-  :attr:`FacingRules.deadband` and ends once ``|e|`` is within half of it; from the turn's
-  start the command's translation is 0, its yaw rate ``sign(e) min(max_yaw_rate, gain |e|)``
-  while turning and 0 between turns, so neither the tracker's noise nor the planner's own
-  heading turns a robot that faces the group. A robot that stopped facing the centre already
-  is left alone (the rule never acted: the command passes unchanged).
+- there the robot holds still and turns in place: the command's translation is 0, its yaw
+  rate ``sign(e) min(max_yaw_rate, gain |e|)`` for the heading error ``e`` to the smoothed
+  centre while turning and 0 otherwise; a turn starts when ``|e|`` exceeds
+  :attr:`FacingRules.deadband` and ends once it is within half of it, so neither the
+  tracker's noise nor the planner's own heading controller turns (or moves) a robot that
+  faces the group.
 
 It is updated after a tick's groups are found and acts from the next tick, like the rules of
 :mod:`.arrival`; it reads only the groups, the robot's state and the tick time (never the wall
@@ -92,8 +92,7 @@ class FacingRules:
                 raise ConfigError(f"FacingRules.{item.name}: expected a number, got {value!r}")
             if not (math.isfinite(value) and low <= value <= high):
                 raise ConfigError(
-                    f"FacingRules.{item.name}: expected a value in [{low:g}, {high:g}], "
-                    f"got {value}"
+                    f"FacingRules.{item.name}: expected a value in [{low:g}, {high:g}], got {value}"
                 )
         for name in ("max_yaw_rate", "gain", "deadband"):
             if getattr(self, name) <= 0.0:
@@ -121,8 +120,8 @@ class Facing:
         self.centre: NDArray[np.float64] | None = None  # smoothed o-space centre [m]
         self.radius = 0.0  # its smoothed o-space radius [m]
         self.seen = 0.0  # tick time the group was last reported [s]
+        self.ready = False  # at rest at the group's boundary: the rule sets the command
         self.turning = False  # turning towards the centre
-        self.acted = False  # turned since it came to rest there: the rule holds the heading
         self._time: float | None = None
 
     def error(self, state: NDArray) -> float:
@@ -135,11 +134,11 @@ class Facing:
         self, reference: NDArray[np.float64], state: NDArray
     ) -> tuple[NDArray[np.float64], bool]:
         """The command the QP tracks from ``reference`` (nu,) and the robot ``state`` (x, y,
-        yaw), and whether the rule replaced it: once it has started a turn at the group's
-        boundary, a ``reference`` that does not lead away from the group has its translation
-        replaced by 0 and its yaw rate by the turn's (0 between turns); otherwise ``reference``
+        yaw), and whether the rule replaced it: at rest at the group's boundary, a
+        ``reference`` that does not lead away from the group is replaced by the turn in place
+        (no translation; the turn's yaw rate, 0 between turns); otherwise ``reference``
         unchanged."""
-        if not self.acted or self.centre is None:
+        if not self.ready or self.centre is None:
             return reference, False
         c, s = math.cos(float(state[2])), math.sin(float(state[2]))
         lateral = float(reference[1]) if self.nu == 3 else 0.0
@@ -179,16 +178,16 @@ class Facing:
             self.seen = now
         elif self.centre is not None and now - self.seen > GROUP_HOLD:
             self.centre = None
-        ready = False
+        self.ready = False
         if self.centre is not None:
             gap = math.dist(position, self.centre) - self.radius - self.reach
-            ready = speed <= STILL_SPEED and gap <= self.rules.boundary
-        if not ready:
-            self.turning = self.acted = False
+            self.ready = speed <= STILL_SPEED and gap <= self.rules.boundary
+        if not self.ready:
+            self.turning = False
             return
         error = abs(self.error(state))
         if error > self.rules.deadband:
-            self.turning = self.acted = True
+            self.turning = True
         elif error <= self.rules.deadband / 2:
             self.turning = False
 
