@@ -44,6 +44,7 @@ SCRIPTED = (
     "walking-group",
     "approach-from-behind",
     "approach-group",
+    "approach-group-near",
     "step-closer",
     "step-back",
 )
