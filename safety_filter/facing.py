@@ -57,17 +57,18 @@ class FacingRules:
             [rad] to the o-space centre [1/s] (2.0: the last quarter of a radian slows down).
         deadband: the largest heading error [rad] at which the robot counts as facing the
             centre: a turn starts beyond it and ends within half of it (0.10: 5.7 degrees, over
-            ten standard deviations of the smoothed centre's bearing under 5 cm tracker noise).
+            15 standard deviations of the smoothed centre's bearing under 5 cm tracker noise).
         smoothing: time constant [s] of the first-order low-pass of the o-space centre and
             radius the rule reads (0: the detector's). 1.0: a conversation's o-space stands
-            still, but the detector's centre jumps by about 0.15 m when tracker noise drops a
-            member for a tick (a pair's centre instead of the three's); smoothed, 5 cm of
-            position noise moves the bearing from 1.5 m by about half a degree.
+            still, but under 5 cm of tracker noise the detector's centre has a standard
+            deviation of 6-7 cm per axis and jumps by up to 0.35 m from tick to tick (noise
+            drops a member: a pair's centre instead of the three's); smoothed, 6-9 mm, a
+            bearing standard deviation of 0.2-0.4 degrees from where the robot stands.
         boundary: the robot is at the group's boundary while its footprint is within this [m]
             of the o-space disc (1.0: the members' ring, the p-space, two body radii of
             :attr:`~.groups.GroupRules.body_radius` wide, and as much again outside it, where
             a member's safety distance or the engaged member's personalized distance stops the
-            robot first: 0.36-0.46 m in scenario ``approach-group-near``, up to 0.52 m under
+            robot first: 0.36-0.42 m in scenario ``approach-group-near``, up to 0.63 m under
             5 cm of tracker noise).
     """
 

@@ -6,7 +6,7 @@ long the turn took, how far the robot moved while the rule acted, and whether it
 changing sign once it faced the group. The facing tests read these;
 ``python -m safety_filter.sim.group_facing`` prints them for ``approach-group`` and
 ``approach-group-near``, without tracker noise, with the step scenarios' noise
-(:data:`~.scenarios.STEP_NOISE`) and with the rule off.
+(:data:`~.scenarios.STEP_NOISE`, ``--duration`` long), each also with the rule off.
 
 Definitions (SI units):
 
@@ -17,9 +17,11 @@ Definitions (SI units):
 - *facing ticks*: the ticks whose ``diagnostics["facing"]`` is true (the rule set the command);
 - *faced*: the first tick from which the heading error stays within ``deadband`` to the end;
   *time to turn*: from the first facing tick to it;
-- *yaw reversals*: sign changes of the commanded yaw rate from the later of *faced* and the
-  first facing tick on (the robot at rest facing the group), over the ticks where its
-  magnitude exceeds :data:`YAW_RATE_FLOOR`;
+- *at rest*: from the first tick after which the robot's speed stays at most
+  :data:`~safety_filter.arrival.STILL_SPEED` to the end;
+- *yaw reversals*: sign changes of the commanded yaw rate once at rest and faced (the later of
+  the two), over the ticks where its magnitude exceeds :data:`YAW_RATE_FLOOR` (with the rule
+  on or off);
 - *approach while facing*: the largest velocity component of the robot towards any person over
   the facing ticks (0: it never moved towards anyone);
 - *o-space gap*: the smallest distance from the footprint (its farthest corner around the
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arrival import STILL_SPEED
 from ..groups import find_groups
 from ..types import Person
 from .log import RunLog
@@ -53,7 +56,7 @@ class GroupFacing:
         faced: when the heading error came within the deadband for good (None: not at the end).
         time_to_turn: from ``first_facing`` to ``faced`` (None: either is missing).
         facing_ticks: how many ticks the rule set the command.
-        yaw_reversals: sign changes of the commanded yaw rate once at rest facing the group.
+        yaw_reversals: sign changes of the commanded yaw rate once at rest and faced.
         travel_while_facing: path length [m] of the robot over the facing ticks (from each to
             the next).
         approach_while_facing: the largest speed [m/s] towards any person over them.
@@ -97,7 +100,9 @@ def group_facing(log: RunLog, reach: float, deadband: float) -> GroupFacing:
     outside = np.flatnonzero(np.abs(errors) > deadband)
     faced = int(outside[-1]) + 1 if len(outside) else 0
     first = int(np.argmax(facing)) if facing.any() else None
-    yaw_rate = log.commands()[max(faced, first or 0) :, -1]
+    moving = np.flatnonzero(np.hypot(*velocity.T) > STILL_SPEED)
+    rest = int(moving[-1]) + 1 if len(moving) else 0
+    yaw_rate = log.commands()[max(faced, rest) :, -1]
     signs = np.sign(yaw_rate[np.abs(yaw_rate) > YAW_RATE_FLOOR])
     steps = np.hypot(*np.diff(position, axis=0).T)  # the motion over each tick but the last
     travel = float(steps[facing[:-1]].sum())
@@ -152,20 +157,21 @@ def main(argv: Sequence[str] | None = None) -> None:
         deadband = config.facing.deadband if config.facing is not None else 0.0
         reach = config.profile.footprint_radius
         for name in args.scenarios:
-            for setting in ("no noise", "noise", "off"):
-                seeds = args.seeds if setting == "noise" else args.seeds[:1]
-                for seed in seeds:
-                    chosen = replace(config, facing=None) if setting == "off" else config
+            for setting in ("no noise", "noise", "off", "off, noise"):
+                noisy = setting in ("noise", "off, noise")
+                for seed in args.seeds if noisy else args.seeds[:1]:
+                    off = setting.startswith("off")
+                    chosen = replace(config, facing=None) if off else config
                     safety_filter = make_filter(robot, chosen)
                     latency = default_latency(config.profile.t1, config.dt)
-                    noise = STEP_NOISE if setting == "noise" else (0.0, 0.0)
+                    noise = STEP_NOISE if noisy else (0.0, 0.0)
                     result = run_scenario(
                         name,
                         robot=robot,
                         seed=seed,
                         duration=args.duration,
                         perception=PerceptionSettings(latency, *noise),
-                        settle=setting != "noise",
+                        settle=not noisy,
                         safety_filter=safety_filter,
                     )
                     found = group_facing(result.log, reach, deadband)
