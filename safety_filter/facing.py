@@ -118,7 +118,7 @@ class Facing:
 
     def reset(self) -> None:
         """Forget the group."""
-        self.centre: NDArray[np.float64] | None = None  # smoothed o-space centre [m]
+        self.centre: tuple[float, float] | None = None  # smoothed o-space centre (x, y) [m]
         self.radius = 0.0  # its smoothed o-space radius [m]
         self.seen = 0.0  # tick time the group was last reported [s]
         self.ready = False  # at rest at the group's boundary: the rule sets the command
@@ -128,8 +128,9 @@ class Facing:
     def error(self, state: NDArray) -> float:
         """Heading error [rad] in (-pi, pi] from the robot ``state`` (x, y, yaw) to the centre."""
         assert self.centre is not None
-        bearing = math.atan2(self.centre[1] - state[1], self.centre[0] - state[0])
-        return math.remainder(bearing - float(state[2]), math.tau)
+        x, y, yaw = state.tolist()
+        bearing = math.atan2(self.centre[1] - y, self.centre[0] - x)
+        return math.remainder(bearing - yaw, math.tau)
 
     def reference(
         self, reference: NDArray[np.float64], state: NDArray
@@ -141,11 +142,13 @@ class Facing:
         unchanged."""
         if not self.ready or self.centre is None:
             return reference, False
-        c, s = math.cos(float(state[2])), math.sin(float(state[2]))
+        x, y, yaw = state.tolist()
+        forward = float(reference[0])
         lateral = float(reference[1]) if self.nu == 3 else 0.0
-        world = (c * reference[0] - s * lateral, s * reference[0] + c * lateral)
+        c, s = math.cos(yaw), math.sin(yaw)
+        world = (c * forward - s * lateral, s * forward + c * lateral)
         if world != (0.0, 0.0):
-            towards = (self.centre[0] - state[0], self.centre[1] - state[1])
+            towards = (self.centre[0] - x, self.centre[1] - y)
             if world[0] * towards[0] + world[1] * towards[1] <= 0.0:
                 return reference, False  # the planner leads away from the group
         out = np.zeros(self.nu)
@@ -164,24 +167,26 @@ class Facing:
         the robot turns."""
         now = float(t) if t is not None else 0.0 if self._time is None else self._time + self.dt
         step, self._time = (0.0 if self._time is None else max(now - self._time, 0.0)), now
-        position = np.array(state[:2], dtype=float)
+        x, y = float(state[0]), float(state[1])
         engaged = [g for g in groups if g.engaged and g.kind == "conversation"]
         if engaged:
-            group = min(engaged, key=lambda g: math.dist(g.centre, position))
-            centre = np.array(group.centre, dtype=float)
-            if self.centre is None or math.dist(centre, self.centre) > NEW_GROUP_DISTANCE:
-                self.centre, self.radius = centre, group.radius
+            group = min(engaged, key=lambda g: math.hypot(g.centre[0] - x, g.centre[1] - y))
+            cx, cy = group.centre
+            old = self.centre
+            if old is None or math.hypot(cx - old[0], cy - old[1]) > NEW_GROUP_DISTANCE:
+                self.centre, self.radius = (cx, cy), group.radius
             else:
                 tau = self.rules.smoothing
                 gain = 1.0 if tau <= 0.0 else -math.expm1(-step / tau)
-                self.centre += gain * (centre - self.centre)
+                self.centre = (old[0] + gain * (cx - old[0]), old[1] + gain * (cy - old[1]))
                 self.radius += gain * (group.radius - self.radius)
             self.seen = now
         elif self.centre is not None and now - self.seen > GROUP_HOLD:
             self.centre = None
         self.ready = False
         if self.centre is not None:
-            gap = math.dist(position, self.centre) - self.radius - self.reach
+            distance = math.hypot(self.centre[0] - x, self.centre[1] - y)
+            gap = distance - self.radius - self.reach
             self.ready = speed <= STILL_SPEED and gap <= self.rules.boundary
         if not self.ready:
             self.turning = False
