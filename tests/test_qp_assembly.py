@@ -116,9 +116,9 @@ def _reference_group_space(lay: Layout, data: TickData, G, h, groups, reach) -> 
             normal = away / max(np.linalg.norm(away), 1e-9)
             offset = normal @ (data.offset[c] - centre)
             gap = offset - (radius + reach)
-            if used > 0.5 and gap >= 0.0:
+            if used > 0.5:  # inside already: no deeper than standing still
                 G[g * lay.n_blocks + c, : lay.n_commands] = -(normal @ data.jacobian[c])
-                h[g * lay.n_blocks + c] = gap
+                h[g * lay.n_blocks + c] = max(gap, 0.0)
 
 
 def _reference_speed_bound(lay: Layout, data: TickData, G, h) -> None:

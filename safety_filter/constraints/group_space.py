@@ -10,9 +10,11 @@ point p̄_k:
 
 reach being the footprint's largest reach (its farthest corner): any plan satisfying the rows
 keeps the whole footprint out of the disc, even where the gap between two members would let the
-robot through physically. Like separation, rows that standing still already violates are relaxed
-to filler (a group that forms around the robot must not trap it; the members' own separation and
-braking rows still hold), and so are unused slots.
+robot through physically. A row that standing still already violates (the robot, or a check
+point of its plan, is inside the disc: the disc moved, grew, or the robot drifted in) becomes
+"no deeper than standing still", ``n_gk . (p_k - p_k(U = 0)) >= 0``: the robot may leave or move
+along the boundary but never further in, and standing still stays feasible (a group that forms
+around the robot does not trap it). Unused slots are filler.
 """
 
 from __future__ import annotations
@@ -33,9 +35,10 @@ class GroupSpace(ConstraintPart):
         for group in tick.groups:
             for coefficients, offset in zip(group.coefficients, group.offsets, strict=True):
                 gap = offset - group.radius  # -coefficients . U <= offset - radius
-                use = ca.logic_and(group.used > 0.5, gap >= 0.0)
+                use = group.used > 0.5
                 rows.append(ca.if_else(use, -coefficients, 0.0))
-                rhs.append(ca.if_else(use, gap, FILLER))
+                # inside already (gap < 0): no deeper than standing still
+                rhs.append(ca.if_else(use, ca.fmax(gap, 0.0), FILLER))
         if not rows:
             return ca.SX(0, self.layout.n), ca.SX(0, 1)
         return self.full_rows(ca.vertcat(*rows)), ca.vertcat(*rhs)
