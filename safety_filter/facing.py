@@ -38,9 +38,6 @@ from .arrival import STILL_SPEED
 from .exceptions import ConfigError
 from .groups import Group
 
-#: How long [s] the rule keeps an engaged group's centre while the detector does not report the
-#: group (noise can break the F-formation test for a tick; 10 ticks at 20 Hz).
-GROUP_HOLD = 0.5
 #: A reported centre farther than this [m] from the remembered one is a different group: the
 #: smoothing starts again from it.
 NEW_GROUP_DISTANCE = 0.5
@@ -120,7 +117,6 @@ class Facing:
         """Forget the group."""
         self.centre: tuple[float, float] | None = None  # smoothed o-space centre (x, y) [m]
         self.radius = 0.0  # its smoothed o-space radius [m]
-        self.seen = 0.0  # tick time the group was last reported [s]
         self.ready = False  # at rest at the group's boundary: the rule sets the command
         self.turning = False  # turning towards the centre
         self._time: float | None = None
@@ -180,8 +176,7 @@ class Facing:
                 gain = 1.0 if tau <= 0.0 else -math.expm1(-step / tau)
                 self.centre = (old[0] + gain * (cx - old[0]), old[1] + gain * (cy - old[1]))
                 self.radius += gain * (group.radius - self.radius)
-            self.seen = now
-        elif self.centre is not None and now - self.seen > GROUP_HOLD:
+        else:  # gone (the filter's group memory already keeps a group missed for a moment)
             self.centre = None
         self.ready = False
         if self.centre is not None:
@@ -198,4 +193,4 @@ class Facing:
             self.turning = False
 
 
-__all__ = ["GROUP_HOLD", "NEW_GROUP_DISTANCE", "Facing", "FacingRules"]
+__all__ = ["NEW_GROUP_DISTANCE", "Facing", "FacingRules"]

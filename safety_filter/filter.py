@@ -54,6 +54,7 @@ from .diagnostics import Diagnostics, StageClock, TickRecord, diagnostics
 from .exceptions import HabituationFileError
 from .facing import Facing
 from .fallback import emergency_step
+from .group_memory import GroupMemory
 from .groups import Group, GroupRules, find_groups
 from .habituation import Habituation, person_calm
 from .model import NowColumn, TickModel
@@ -167,6 +168,8 @@ class SafetyFilter:
         self._upper = np.asarray(self.profile.max_velocity)
         self._boxes = _command_boxes(self._lower, self._upper, self.config.allow_reverse)
         self._horizon_time = cfg.horizon * cfg.dt
+        hold = 0.0 if cfg.groups is None else cfg.groups.hold
+        self.group_memory = GroupMemory(hold, cfg.dt)  # groups missed on a tick (.group_memory)
         if cfg.groups is not None:
             corners = np.asarray(self.profile.footprint_corners)
             self._group_reach = (
@@ -190,6 +193,7 @@ class SafetyFilter:
         self.smoother.reset()
         self.tracks.reset()
         self.arrival.reset()
+        self.group_memory.reset()
         if self.facing is not None:
             self.facing.reset()
         if self.habituation is not None:
@@ -429,8 +433,9 @@ class SafetyFilter:
     def _groups(self, people, chosen, table, state) -> list[Group]:
         """Detect the groups among the slots' people the robot could reach within the horizon
         (a member within the robot's and their own travel over it, plus the largest member
-        distance and the footprint) and pack them; the rest cannot be entered before the next
-        ticks see them."""
+        distance and the footprint), add those the detector reported within the last
+        ``GroupRules.hold`` seconds (:class:`~.group_memory.GroupMemory`), and pack them; the
+        rest cannot be entered before the next ticks see them."""
         picked = table[chosen]
         distance = np.hypot(picked[:, 0] - state[0], picked[:, 1] - state[1])
         travel = np.hypot(picked[:, 2], picked[:, 3]) * self._horizon_time
@@ -439,7 +444,8 @@ class SafetyFilter:
         if len(near) >= 2:
             rules = cast(GroupRules, self.config.groups)
             found = find_groups([people[chosen[k]] for k in near.tolist()], rules)
-        return pack_groups(self.model.groups, found, state[:2])
+        kept = self.group_memory.update(self._last_t, found)  # and those missed just now
+        return pack_groups(self.model.groups, kept, state[:2])
 
     def _measured(self, robot: RobotState) -> NDArray[np.float64]:
         """The measured body-frame velocity in the command's axes (nu,)."""

@@ -84,6 +84,10 @@ class GroupRules:
         max_speed_difference: largest difference between two walkers' speeds [m/s] (0.3).
         max_direction_difference: largest angle [rad] between two walkers' directions of
             motion (30 degrees).
+        hold: how long [s] the filter keeps out of a group after the detector last reported
+            it (:class:`~safety_filter.group_memory.GroupMemory`; 0.5: ten ticks at 20 Hz, longer
+            than the detector's misses under 5 cm of tracker noise, shorter than a group takes
+            to break up).
     """
 
     walking_speed: float = 0.3
@@ -96,6 +100,7 @@ class GroupRules:
     max_along_offset: float = 0.8
     max_speed_difference: float = 0.3
     max_direction_difference: float = math.radians(30.0)
+    hold: float = 0.5
 
     def __post_init__(self) -> None:
         for item in fields(self):

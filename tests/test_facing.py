@@ -12,7 +12,7 @@ import pytest
 
 from safety_filter import ConfigError, FacingRules, FilterConfig, SafetyFilter
 from safety_filter.arrival import STILL_SPEED
-from safety_filter.facing import GROUP_HOLD, Facing
+from safety_filter.facing import Facing
 from safety_filter.groups import Group
 from safety_filter.sim.group_facing import group_facing
 from safety_filter.sim.perception import PerceptionSettings, default_latency
@@ -85,13 +85,13 @@ def test_the_rule_does_not_apply_when_moving_away_or_without_an_engaged_conversa
     assert not far.reference(np.array([0.5, 0.0]), state)[1]
 
 
-def test_a_group_missed_for_a_tick_is_kept_then_forgotten():
+def test_a_group_no_longer_listed_is_forgotten():
+    """The filter's GroupMemory keeps a group missed for a moment in the list the rule reads;
+    a group gone from that list is gone for the rule."""
     facing = rule()
     at_rest(facing, yaw=0.6, ticks=5)
-    ticks = round(GROUP_HOLD / DT)
-    at_rest(facing, yaw=0.6, groups=(), ticks=ticks, t0=5 * DT)
     assert facing.ready and facing.centre is not None
-    at_rest(facing, yaw=0.6, groups=(), ticks=2, t0=(5 + ticks) * DT)
+    at_rest(facing, yaw=0.6, groups=(), ticks=1, t0=5 * DT)
     assert not facing.ready and facing.centre is None
 
 

@@ -74,3 +74,34 @@ def test_walking_group_scenario_overtakes_around_the_pair():
     result = run_scenario("walking-group", robot="scout_mini")  # ends once settled at the goal
     assert _deepest_entry(result.log, "scout_mini") > 0.5
     assert result.metrics.min_separation > 0.5
+
+
+def _noisy_approach(robot: str, config: FilterConfig, seed: int):
+    """approach-group seen through the step scenarios' 5 cm / 0.15 m/s tracker noise, 25 s."""
+    from safety_filter.sim.perception import PerceptionSettings, default_latency
+    from safety_filter.sim.scenarios import STEP_NOISE
+
+    latency = default_latency(config.profile.t1, config.dt)
+    perception = PerceptionSettings(latency, *STEP_NOISE)
+    return run_scenario(
+        "approach-group",
+        robot=robot,
+        seed=seed,
+        duration=25.0,
+        config=config,
+        perception=perception,
+        settle=False,
+    )
+
+
+@pytest.mark.parametrize("robot", ["scout_mini", "go1"])
+def test_tracker_noise_does_not_let_a_slow_approach_creep_into_the_o_space(robot):
+    """With the facing rule off (nothing else holds the robot at the boundary) and 5 cm of
+    tracker noise, the detected disc jumps and the group is missed on some ticks. The rows of a
+    robot already inside the detected disc keep it from going deeper, and GroupMemory keeps a
+    missed group: the robot stays within the detection's own noise of the true o-space
+    (it went 0.23-0.42 m in when violated rows were dropped and missed groups forgotten)."""
+    config = FilterConfig(robot=robot, time_limit=None, facing=None)
+    result = _noisy_approach(robot, config, seed=0)
+    assert _deepest_entry(result.log, robot) >= -0.10
+    assert result.metrics.min_separation > 0.0
