@@ -348,6 +348,20 @@ MUTATIONS: tuple[Mutation, ...] = (
         "            if False:",
         (T_CONTRACT,),
     ),
+    Mutation(
+        "violated-group-row-dropped",
+        "safety_filter/constraints/group_space.py",
+        "                use = group.used > 0.5\n",
+        "                use = ca.logic_and(group.used > 0.5, gap >= 0.0)\n",
+        ("tests/test_qp_assembly.py", "tests/test_group_space.py"),
+    ),
+    Mutation(
+        "missed-group-forgotten",
+        FILTER,
+        "        kept = self.group_memory.update(self._last_t, found)",
+        "        kept = found",
+        ("tests/test_group_space.py",),
+    ),
 )
 
 
