@@ -173,9 +173,11 @@ class SafetyFilter:
             reverse: (tuple(low.tolist()), tuple(high.tolist()))
             for reverse, (low, high) in self._boxes.items()
         }
-        self._shift = _shifted_blocks(layout)
+        # the previous plan's entries the shifted plan holds, (B, nu) indices into x
+        self._shift = _shifted_blocks(layout)[:, None] * layout.nu + np.arange(layout.nu)
         self._translational = list(self.profile.translational_axes)
         self._hard_rows = _hard_prefix(self.builder.hard_rows)
+        self._excess = _Excess(int(self.builder.hard_rows.sum()), layout.n)
         self.reset()
 
     # --- public -------------------------------------------------------------------------------
@@ -453,23 +455,26 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
-        rows = self._hard_rows if problem.hard_rows is self.builder.hard_rows else problem.hard_rows
-        residual = problem.G[rows] @ x
-        residual -= problem.h[rows]
-        # np.max propagates NaN (Python's max may drop it)
-        violation = float(
-            np.max((residual.max(initial=0.0), (problem.lb - x).max(), (x - problem.ub).max()))
-        )
+        if problem.hard_rows is self.builder.hard_rows:
+            rows, excess = self._hard_rows, self._excess
+        else:
+            rows = problem.hard_rows
+            excess = _Excess(int(np.count_nonzero(rows)), problem.n)
+        # G x - h on the hard rows, lb - x and x - ub in one array; its max propagates NaN
+        np.matmul(problem.G[rows], x, out=excess.rows)
+        np.subtract(excess.rows, problem.h[rows], out=excess.rows)
+        np.subtract(problem.lb, x, out=excess.low)
+        np.subtract(x, problem.ub, out=excess.high)
+        violation = float(excess.values.max(initial=0.0))
         if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
             return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
         return ""
 
     def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
         """The previous plan shifted by one step (re-blocked), or the nominal command held."""
-        count, nu = len(self.blocks), self.profile.nu
         if self.last_solution is None:
-            return np.tile(target, (count, 1))
-        return self.last_solution[: count * nu].reshape(count, nu)[self._shift]
+            return np.tile(target, (len(self.blocks), 1))
+        return self.last_solution.take(self._shift)
 
     def _shape(
         self,
@@ -602,6 +607,17 @@ def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
     mask itself: a slice selects them without copying G."""
     count = int(hard_rows.sum())
     return slice(0, count) if hard_rows[:count].all() else hard_rows
+
+
+class _Excess:
+    """A buffer for the hard-row check of :meth:`SafetyFilter._failure`: ``rows`` (the hard
+    rows' G x - h), ``low`` (lb - x), ``high`` (x - ub), views of ``values``."""
+
+    __slots__ = ("high", "low", "rows", "values")
+
+    def __init__(self, rows: int, n: int) -> None:
+        self.values = np.empty(rows + 2 * n)
+        self.rows, self.low, self.high = self.values[:rows], self.values[rows:-n], self.values[-n:]
 
 
 def _non_finite(problem: QPProblem) -> str:

@@ -24,10 +24,9 @@ The layout of every packed array is named: :class:`~.people.PersonColumn` (input
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
 from functools import lru_cache
 
 import casadi as ca
@@ -262,9 +261,9 @@ def _slot_function(
     return ca.Function("slot", inputs, outputs, {"cse": True})
 
 
-@dataclass(frozen=True)
 class ModelOutputs:
-    """This tick's values from :class:`TickModel` (views of one copy; K slots, B checks).
+    """This tick's values from :class:`TickModel` (K slots, B checks): views of one copy of the
+    function's flat output, each made when first read (a tick reads a few of them).
 
     Attributes:
         now: (len(NowColumn), K), e.g. ``now[NowColumn.MARGIN]``.
@@ -290,6 +289,22 @@ class ModelOutputs:
     required: NDArray[np.float64]
     field: NDArray[np.float64]
     field_jacobian: NDArray[np.float64]
+
+    def __init__(self, values: NDArray[np.float64], views: dict[str, tuple[slice, Callable]]):
+        self._values = values  # every output, in the function's order
+        self._views = views  # name -> (its part of values, how to view it)
+
+    def __getattr__(self, name: str) -> NDArray[np.float64]:
+        """The view ``name``, made once (later reads find it in the instance)."""
+        if name.startswith("_"):  # not a view (e.g. copy/pickle before __init__ ran)
+            raise AttributeError(name)
+        try:
+            part, view = self._views[name]
+        except KeyError:
+            raise AttributeError(f"ModelOutputs has no attribute {name!r}") from None
+        array = view(self._values[part])
+        self.__dict__[name] = array
+        return array
 
     @property
     def considered(self) -> NDArray[np.bool_]:
@@ -541,8 +556,7 @@ class TickModel:
             "field": lambda a: a,
             "field_jacobian": lambda a: a.reshape(nvar, nb).T,
         }
-        names = [f.name for f in dataclasses.fields(ModelOutputs)]
-        self._views = [(self._slices[name], shapes[name]) for name in names]
+        self._views = {name: (self._slices[name], shape) for name, shape in shapes.items()}
 
     def evaluate(
         self, state: NDArray[np.float64], commands: NDArray[np.float64], motion
@@ -556,8 +570,7 @@ class TickModel:
         # in MotionInput order
         self.motion[:] = (motion.rotation, motion.speed_bound, motion.brake_accel, vx, vy)
         self._eval()
-        values = self._values.copy()
-        return ModelOutputs(*(view(values[part]) for part, view in self._views))
+        return ModelOutputs(self._values.copy(), self._views)
 
 
 __all__ = [

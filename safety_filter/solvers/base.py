@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,8 +96,11 @@ class Backend:
         ):
             status = SolveStatus.TIME_LIMIT
         if x is not None:
-            x = np.asarray(x, dtype=float).reshape(-1)
-            if not np.isfinite(x).all():
+            x = np.asarray(x, dtype=float)
+            if x.ndim != 1:
+                x = x.reshape(-1)
+            # a sum is finite exactly when every term is, unless it overflows (then the test)
+            if not (math.isfinite(x.sum()) or np.isfinite(x).all()):
                 x, status = None, SolveStatus.FAILED
         if status is not SolveStatus.SOLVED:
             x = None if status is not SolveStatus.INACCURATE else x

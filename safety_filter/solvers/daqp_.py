@@ -52,26 +52,25 @@ class DaqpBackend(Backend):
         self._model: Any = None  # a daqp.Model once set up (daqp has no stubs)
         self._shape: tuple[int, int] | None = None
 
-    def _bounds(self, problem: QPProblem) -> tuple[np.ndarray, np.ndarray]:
-        """DAQP's stacked bounds [variable bounds; rows], written into the workspace's arrays
-        (the rows' lower bounds stay -inf)."""
-        n = problem.n
-        self._upper[:n] = problem.ub
-        self._upper[n:] = problem.h
-        self._lower[:n] = problem.lb
-        return self._upper, self._lower
+    def _bounds(self, problem: QPProblem) -> None:
+        """Write DAQP's stacked bounds [variable bounds; rows] into the workspace's arrays (the
+        rows' lower bounds stay -inf)."""
+        self._upper_x[...] = problem.ub
+        self._upper_rows[...] = problem.h
+        self._lower_x[...] = problem.lb
 
     def _factor(self, P: np.ndarray) -> None:
         """R^-1 for P = R^T R, and the rows' first block (the box bounds on x = R^-1 z)."""
         upper = np.linalg.cholesky(P).T  # raises LinAlgError when P is not positive definite
         self._inverse = solve_triangular(upper, np.eye(P.shape[0]))
+        self._inverse_t = self._inverse.T
         self._rows[: P.shape[0]] = self._inverse
         self._P = P
 
-    def _transform(self, problem: QPProblem) -> np.ndarray:
-        """Write G R^-1 into the rows; return the linear term R^-T q."""
-        np.matmul(problem.G, self._inverse, out=self._rows[problem.n :])
-        return self._inverse.T @ problem.q
+    def _transform(self, problem: QPProblem) -> None:
+        """Write G R^-1 into the rows and the linear term R^-T q into its array."""
+        np.matmul(problem.G, self._inverse, out=self._g_rows)
+        np.matmul(self._inverse_t, problem.q, out=self._linear)
 
     def setup(self, problem: QPProblem) -> None:
         start = time.perf_counter()
@@ -79,10 +78,15 @@ class DaqpBackend(Backend):
         self._upper = np.empty(n + m)
         self._lower = np.full(n + m, -_INF)
         self._rows = np.empty((n + m, n))
+        self._linear = np.empty(n)
+        # views written every tick (in place: DAQP reads the arrays handed to update)
+        self._upper_x, self._upper_rows = self._upper[:n], self._upper[n:]
+        self._lower_x, self._g_rows = self._lower[:n], self._rows[n:]
         self._factor(problem.P)
-        upper, lower = self._bounds(problem)
+        self._bounds(problem)
+        self._transform(problem)
         model = daqp.Model()
-        model.setup(np.eye(n), self._transform(problem), self._rows, upper, lower)
+        model.setup(np.eye(n), self._linear, self._rows, self._upper, self._lower)
         settings = model.settings
         settings["iter_limit"] = self.max_iterations
         if self.time_limit is not None:
@@ -103,9 +107,9 @@ class DaqpBackend(Backend):
         if not self._fresh:
             if problem.P is not self._P:
                 self._factor(problem.P)
-            upper, lower = self._bounds(problem)
-            linear = self._transform(problem)
-            self._model.update(f=linear, A=self._rows, bupper=upper, blower=lower)
+            self._bounds(problem)
+            self._transform(problem)
+            self._model.update(f=self._linear, A=self._rows, bupper=self._upper, blower=self._lower)
         self._fresh = False
         z, _, flag, info = self._model.solve()
         elapsed = time.perf_counter() - start
