@@ -620,12 +620,17 @@ class _Excess:
         self.rows, self.low, self.high = self.values[:rows], self.values[rows:-n], self.values[-n:]
 
 
+#: np.add.reduce: ndarray.sum without its Python wrapper (the same reduction).
+_sum = np.add.reduce
+
+
 def _non_finite(problem: QPProblem) -> str:
     """The names of the QP's arrays holding NaN or inf ("" when all are finite).
 
     Fast path: a sum is finite exactly when every term is (the entries are far below the
     overflow threshold: |G| and |q| are O(1e3), |h| <= FILLER)."""
-    if math.isfinite(problem.q.sum() + problem.G.sum() + problem.h.sum()):
+    total = _sum(problem.q) + _sum(problem.G, None) + _sum(problem.h)
+    if math.isfinite(total):
         return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)

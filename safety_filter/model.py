@@ -261,9 +261,14 @@ def _slot_function(
     return ca.Function("slot", inputs, outputs, {"cse": True})
 
 
+#: The :class:`ModelOutputs` every tick reads (viewed when the outputs are made).
+_READ_EVERY_TICK = ("now", "monitored", "G", "h")
+
+
 class ModelOutputs:
     """This tick's values from :class:`TickModel` (K slots, B checks): views of one copy of the
-    function's flat output, each made when first read (a tick reads a few of them).
+    function's flat output; those every tick reads (``now``, ``monitored``, ``G``, ``h``) made
+    at once, the others when first read.
 
     Attributes:
         now: (len(NowColumn), K), e.g. ``now[NowColumn.MARGIN]``.
@@ -293,6 +298,9 @@ class ModelOutputs:
     def __init__(self, values: NDArray[np.float64], views: dict[str, tuple[slice, Callable]]):
         self._values = values  # every output, in the function's order
         self._views = views  # name -> (its part of values, how to view it)
+        for name in _READ_EVERY_TICK:
+            part, view = views[name]
+            setattr(self, name, view(values[part]))
 
     def __getattr__(self, name: str) -> NDArray[np.float64]:
         """The view ``name``, made once (later reads find it in the instance)."""

@@ -124,7 +124,7 @@ class QPBuilder:
         bounds = self._boxed.get(key)
         if bounds is None:
             lb, ub = (array.copy() for array in self._bounds)
-            fill_bounds(self.layout, None, lb, ub, self._bounds, command_box)
+            fill_bounds(self.layout, None, lb, ub, command_box)
             bounds = self._boxed[key] = (lb, ub)
         return bounds
 
@@ -137,9 +137,10 @@ class QPBuilder:
         ``command_box``: per-axis (low, high) (nu,) every block command must also respect."""
         lay = self.layout
         q = self._q.copy()
-        q[: lay.n_commands] = self._track_gradient * data.nominal[self._column_axis]
-        lb, ub = np.empty(lay.n), np.empty(lay.n)
-        fill_bounds(lay, data.motion, lb, ub, self._boxed_bounds(command_box))
+        np.multiply(self._track_gradient, data.nominal[self._column_axis], out=q[: lay.n_commands])
+        low, high = self._boxed_bounds(command_box)
+        lb, ub = low.copy(), high.copy()
+        fill_bounds(lay, data.motion, lb, ub)
         model = data.model
         return QPProblem(
             self.P,

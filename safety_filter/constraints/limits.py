@@ -104,16 +104,12 @@ def fill_bounds(
     motion: MotionLimits | None,
     lb: NDArray[np.float64],
     ub: NDArray[np.float64],
-    static: tuple[NDArray[np.float64], NDArray[np.float64]],
     command_box: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> None:
-    """Write the variable bounds of this tick into ``lb``, ``ub`` (n,) (``static``: the
-    precomputed :func:`static_bounds`; ``command_box``: per-axis (low, high) (nu,) for every
-    block command, e.g. the nominal's direction; ``motion`` None: without u_0's bounds near
-    people)."""
-    low, high = static
-    lb[:] = low
-    ub[:] = high
+    """Narrow the variable bounds ``lb``, ``ub`` (n,) (holding :func:`static_bounds`, or those
+    already narrowed by a box) to this tick's: ``command_box`` per-axis (low, high) (nu,) for
+    every block command, e.g. the nominal's direction (None: none); ``motion`` u_0's bounds
+    near people (None: none)."""
     if command_box is not None:
         n_cmd, blocks = layout.n_commands, layout.n_blocks
         np.maximum(lb[:n_cmd], np.tile(command_box[0], blocks), out=lb[:n_cmd])
