@@ -342,7 +342,7 @@ class SafetyFilter:
             linearization = self._linearization(target)
             outputs = self.model.evaluate(state, linearization, motion)
             clock.mark("model")
-            if outputs.considered.any():
+            if np.count_nonzero(outputs.considered):
                 data = TickData(
                     profile=profile,
                     params=self.params,
@@ -393,7 +393,7 @@ class SafetyFilter:
         record.x = x
         self.last_solution = x
         u0 = np.minimum(np.maximum(x[:nu], low), high)  # the solver's tolerance, not beyond
-        free = np.abs(u0 - u_nom).max() <= 1e-6
+        free = all(abs(d) <= 1e-6 for d in (u0 - u_nom).tolist())  # NaN: not free
         if free:
             u0 = u_nom
         status = FilterStatus.FREE if free else FilterStatus.CONSTRAINED
@@ -620,17 +620,14 @@ class _Excess:
         self.rows, self.low, self.high = self.values[:rows], self.values[rows:-n], self.values[-n:]
 
 
-#: np.add.reduce: ndarray.sum without its Python wrapper (the same reduction).
-_sum = np.add.reduce
-
-
 def _non_finite(problem: QPProblem) -> str:
     """The names of the QP's arrays holding NaN or inf ("" when all are finite).
 
-    Fast path: a sum is finite exactly when every term is (the entries are far below the
-    overflow threshold: |G| and |q| are O(1e3), |h| <= FILLER)."""
-    total = _sum(problem.q) + _sum(problem.G, None) + _sum(problem.h)
-    if math.isfinite(total):
+    Fast path: a sum of squares (a dot product: cheaper than a numpy reduction) is finite only
+    when every term is; when it is not (or overflows, far above these entries: |G| and |q| are
+    O(1e3), |h| <= FILLER), the arrays are tested one by one."""
+    q, G, h = problem.q, problem.G.reshape(-1), problem.h
+    if math.isfinite(q.dot(q) + G.dot(G) + h.dot(h)):
         return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)

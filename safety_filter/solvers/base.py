@@ -99,8 +99,9 @@ class Backend:
             x = np.asarray(x, dtype=float)
             if x.ndim != 1:
                 x = x.reshape(-1)
-            # a sum is finite exactly when every term is, unless it overflows (then the test)
-            if not (math.isfinite(x.sum()) or np.isfinite(x).all()):
+            # a sum of squares is finite only when every term is (when it is not, or overflows,
+            # the entries are tested); a dot product is cheaper than a numpy reduction
+            if not (math.isfinite(x.dot(x)) or np.isfinite(x).all()):
                 x, status = None, SolveStatus.FAILED
         if status is not SolveStatus.SOLVED:
             x = None if status is not SolveStatus.INACCURATE else x
