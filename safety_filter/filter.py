@@ -455,11 +455,13 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
+        rows: slice | NDArray[np.bool_]
         if problem.hard_rows is self.builder.hard_rows:
             rows, excess = self._hard_rows, self._excess
-        else:
-            rows = problem.hard_rows
-            excess = _Excess(int(np.count_nonzero(rows)), problem.n)
+        else:  # another problem's mask (None: every row)
+            mask = problem.hard_rows
+            rows = slice(None) if mask is None else mask
+            excess = _Excess(problem.m if mask is None else int(np.count_nonzero(mask)), problem.n)
         # G x - h on the hard rows, lb - x and x - ub in one array; its max propagates NaN
         np.matmul(problem.G[rows], x, out=excess.rows)
         np.subtract(excess.rows, problem.h[rows], out=excess.rows)

@@ -12,6 +12,7 @@ that do not apply this tick are always-true filler rows ``0 x <= FILLER``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -23,6 +24,9 @@ from numpy.typing import NDArray
 from ..config import RobotProfile
 from ..proxemics.params import ProxemicParams
 from ..qp_problem import NO_BOUND
+
+#: A command-like vector (nu,): an array or the same numbers as floats.
+Vector = NDArray[np.float64] | Sequence[float]
 
 #: Right-hand side of an always-true filler row ``0 . x <= FILLER`` (finite: every backend
 #: accepts it; the QP's "no bound", :data:`~safety_filter.qp_problem.NO_BOUND`).
@@ -238,9 +242,7 @@ class ConstraintPart:
         return ca.horzcat(commands, slacks)
 
 
-def world_velocity(
-    command: NDArray[np.float64], yaw: float, profile: RobotProfile
-) -> tuple[float, float]:
+def world_velocity(command: Vector, yaw: float, profile: RobotProfile) -> tuple[float, float]:
     """World-frame translational velocity [m/s] of a body-frame command (nu,) at heading
     ``yaw`` [rad]."""
     cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
@@ -249,26 +251,24 @@ def world_velocity(
     return (cos_yaw * vx - sin_yaw * vy, sin_yaw * vx + cos_yaw * vy)
 
 
-def translational_speed(command: NDArray[np.float64], profile: RobotProfile) -> float:
+def translational_speed(command: Vector, profile: RobotProfile) -> float:
     """|translational part| of a command (nu,) [m/s]."""
     if profile.nu == 2:
         return abs(float(command[0]))
     return float(math.hypot(command[0], command[1]))
 
 
-def speeding_up(
-    command: NDArray[np.float64], accel: NDArray[np.float64], profile: RobotProfile
-) -> float:
+def speeding_up(command: Vector, accel: Vector, profile: RobotProfile) -> float:
     """Acceleration the braking bound must assume at the start of a stop [m/s^2]: the
     component along the motion when it speeds the robot up, plus the whole sideways part
-    (holonomic); all of it when the robot is (nearly) still."""
+    (holonomic); all of it when the robot is (nearly) still. On floats (the dot product in
+    numpy's order: a_x v_x + a_y v_y)."""
     if profile.nu == 2:
         vx, ax = float(command[0]), float(accel[0])
         return abs(ax) if abs(vx) < 1e-6 else max(ax * math.copysign(1.0, vx), 0.0)
-    v, a = np.asarray(command[:2], float), np.asarray(accel[:2], float)
-    speed = math.hypot(v[0], v[1])
+    vx, vy, ax, ay = float(command[0]), float(command[1]), float(accel[0]), float(accel[1])
+    speed = math.hypot(vx, vy)
     if speed < 1e-6:
-        return float(math.hypot(a[0], a[1]))
-    along = float(a @ v) / speed
-    side = a - along * v / speed
-    return max(along, 0.0) + float(math.hypot(side[0], side[1]))
+        return math.hypot(ax, ay)
+    along = (ax * vx + ay * vy) / speed
+    return max(along, 0.0) + math.hypot(ax - along * vx / speed, ay - along * vy / speed)

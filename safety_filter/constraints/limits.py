@@ -68,11 +68,11 @@ def motion_limits(
     measured and the nominal velocity (nu,) and the heading ``yaw`` [rad]: V is the faster
     of the nominal and the robot's present speed (never above the profile's), the yaw bound
     the faster of ``near_yaw_rate`` and the present yaw rate."""
-    speed_now = max(translational_speed(command, profile), translational_speed(measured, profile))
+    # the same numbers as floats: no numpy scalar for each element read
+    executed, rate, robot = command.tolist(), accel.tolist(), measured.tolist()
+    speed_now = max(translational_speed(executed, profile), translational_speed(robot, profile))
     yaw_axis = profile.nu - 1
-    yaw_bound = max(
-        profile.near_yaw_rate, abs(float(command[yaw_axis])), abs(float(measured[yaw_axis]))
-    )
+    yaw_bound = max(profile.near_yaw_rate, abs(executed[yaw_axis]), abs(robot[yaw_axis]))
     rotation = rotation_during_stop(
         yaw_bound,
         decel=profile.emergency_deceleration[yaw_axis],
@@ -83,8 +83,8 @@ def motion_limits(
         speed_bound=min(profile.max_speed, max(translational_speed(nominal, profile), speed_now)),
         yaw_bound=yaw_bound,
         rotation=min(rotation, MAX_BRAKING_ROTATION),
-        brake_accel=speeding_up(command, accel, profile),
-        robot_velocity=world_velocity(command, yaw, profile),
+        brake_accel=speeding_up(executed, rate, profile),
+        robot_velocity=world_velocity(executed, yaw, profile),
     )
 
 
