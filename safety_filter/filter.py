@@ -181,9 +181,11 @@ class SafetyFilter:
             reverse: (tuple(low.tolist()), tuple(high.tolist()))
             for reverse, (low, high) in self._boxes.items()
         }
-        self._shift = _shifted_blocks(layout)
+        # the previous plan's entries the shifted plan holds, (B, nu) indices into x
+        self._shift = _shifted_blocks(layout)[:, None] * layout.nu + np.arange(layout.nu)
         self._translational = list(self.profile.translational_axes)
         self._hard_rows = _hard_prefix(self.builder.hard_rows)
+        self._excess = _Excess(int(self.builder.hard_rows.sum()), layout.n)
         self.reset()
 
     # --- public -------------------------------------------------------------------------------
@@ -353,7 +355,7 @@ class SafetyFilter:
             linearization = self._linearization(target)
             outputs = self.model.evaluate(state, linearization, motion)
             clock.mark("model")
-            if outputs.considered.any():
+            if np.count_nonzero(outputs.considered):
                 data = TickData(
                     profile=profile,
                     params=self.params,
@@ -407,7 +409,7 @@ class SafetyFilter:
         record.x = x
         self.last_solution = x
         u0 = np.minimum(np.maximum(x[:nu], low), high)  # the solver's tolerance, not beyond
-        free = np.abs(u0 - u_nom).max() <= 1e-6
+        free = all(abs(d) <= 1e-6 for d in (u0 - u_nom).tolist())  # NaN: not free
         if free:
             u0 = u_nom
         status = FilterStatus.FREE if free else FilterStatus.CONSTRAINED
@@ -473,23 +475,28 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
-        rows = self._hard_rows if problem.hard_rows is self.builder.hard_rows else problem.hard_rows
-        residual = problem.G[rows] @ x
-        residual -= problem.h[rows]
-        # np.max propagates NaN (Python's max may drop it)
-        violation = float(
-            np.max((residual.max(initial=0.0), (problem.lb - x).max(), (x - problem.ub).max()))
-        )
+        rows: slice | NDArray[np.bool_]
+        if problem.hard_rows is self.builder.hard_rows:
+            rows, excess = self._hard_rows, self._excess
+        else:  # another problem's mask (None: every row)
+            mask = problem.hard_rows
+            rows = slice(None) if mask is None else mask
+            excess = _Excess(problem.m if mask is None else int(np.count_nonzero(mask)), problem.n)
+        # G x - h on the hard rows, lb - x and x - ub in one array; its max propagates NaN
+        np.matmul(problem.G[rows], x, out=excess.rows)
+        np.subtract(excess.rows, problem.h[rows], out=excess.rows)
+        np.subtract(problem.lb, x, out=excess.low)
+        np.subtract(x, problem.ub, out=excess.high)
+        violation = float(excess.values.max(initial=0.0))
         if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
             return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
         return ""
 
     def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
         """The previous plan shifted by one step (re-blocked), or the nominal command held."""
-        count, nu = len(self.blocks), self.profile.nu
         if self.last_solution is None:
-            return np.tile(target, (count, 1))
-        return self.last_solution[: count * nu].reshape(count, nu)[self._shift]
+            return np.tile(target, (len(self.blocks), 1))
+        return self.last_solution.take(self._shift)
 
     def _shape(
         self,
@@ -624,12 +631,25 @@ def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
     return slice(0, count) if hard_rows[:count].all() else hard_rows
 
 
+class _Excess:
+    """A buffer for the hard-row check of :meth:`SafetyFilter._failure`: ``rows`` (the hard
+    rows' G x - h), ``low`` (lb - x), ``high`` (x - ub), views of ``values``."""
+
+    __slots__ = ("high", "low", "rows", "values")
+
+    def __init__(self, rows: int, n: int) -> None:
+        self.values = np.empty(rows + 2 * n)
+        self.rows, self.low, self.high = self.values[:rows], self.values[rows:-n], self.values[-n:]
+
+
 def _non_finite(problem: QPProblem) -> str:
     """The names of the QP's arrays holding NaN or inf ("" when all are finite).
 
-    Fast path: a sum is finite exactly when every term is (the entries are far below the
-    overflow threshold: |G| and |q| are O(1e3), |h| <= FILLER)."""
-    if math.isfinite(problem.q.sum() + problem.G.sum() + problem.h.sum()):
+    Fast path: a sum of squares (a dot product: cheaper than a numpy reduction) is finite only
+    when every term is; when it is not (or overflows, far above these entries: |G| and |q| are
+    O(1e3), |h| <= FILLER), the arrays are tested one by one."""
+    q, G, h = problem.q, problem.G.reshape(-1), problem.h
+    if math.isfinite(q.dot(q) + G.dot(G) + h.dot(h)):
         return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)
