@@ -6,8 +6,8 @@ K = 20 people) in roughly 150-250 us on a 2-core machine; the same function as C
 compiler is available, else the function itself (the results are the same to rounding).
 
 - The shared library is cached under :func:`cache_dir`, named by a hash of the generated source,
-  the compiler and its flags: a configuration is compiled once per machine (about 15 s for the
-  default K = 20; later constructions load it in milliseconds).
+  the compiler and its flags: a configuration is compiled once per machine (5-10 s for the
+  default K = 20 on a 2-core machine; later constructions load it in milliseconds).
 - Every loaded library is checked against the virtual machine on a seeded input before use.
 - Modes (``FilterConfig.native``): "auto" (compile when a compiler exists, else the virtual
   machine, logged), "off", "require" (raise :class:`~.exceptions.NativeCodeError` when not
