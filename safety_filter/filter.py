@@ -81,6 +81,8 @@ MEASURED_TOLERANCE = 0.05
 #: Bisection steps when scaling the translational target down to pass the monitor.
 SCALE_STEPS = 6
 
+_new = object.__new__
+
 
 class FilterStatus(str, enum.Enum):
     """What the filter did this tick."""
@@ -525,19 +527,20 @@ class SafetyFilter:
         record.acceleration_cut = proposal.cut
         record.stages = clock.times
         record.tick_time = time.perf_counter() - clock.start
-        return FilterResult(self._command(proposal.velocity), status, "", record)
+        return _result(self._command(proposal.velocity), status, "", record)
 
     def _passes(self, proposal: Proposal, measured) -> bool:
         """The loaded tick's braking monitor accepts ``proposal``."""
-        excess = self.monitor.excess(proposal.velocity, proposal.acceleration, measured)
-        return bool(excess.max() <= MONITOR_TOLERANCE)
+        velocity, accel = proposal.velocity.tolist(), proposal.acceleration.tolist()
+        return self.monitor.passes(velocity, accel, measured, MONITOR_TOLERANCE)
 
     def _scaled(self, target, measured) -> tuple[Proposal | None, float]:
         """The largest scale of the translational target whose shaped command passes."""
+        values = np.asarray(target, dtype=float).tolist()
+        translational = self._translational
 
         def shaped(scale: float) -> Proposal:
-            scaled = target.copy()
-            scaled[self._translational] *= scale
+            scaled = [v * scale if axis in translational else v for axis, v in enumerate(values)]
             return self.smoother.propose(scaled)
 
         best = shaped(0.0)
@@ -563,16 +566,25 @@ class SafetyFilter:
         record.fallback = "emergency stop"
         record.tick_time = time.perf_counter() - start
         logger.warning("safety filter stop: %s", reason)
-        return FilterResult(self._command(proposal.velocity), status, reason, record)
+        return _result(self._command(proposal.velocity), status, reason, record)
 
     def _axes(self, values: tuple[float, float, float]) -> NDArray[np.float64]:
         vx, vy, wz = values
         return np.array([vx, wz]) if self.profile.nu == 2 else np.array([vx, vy, wz])
 
     def _command(self, velocity: NDArray[np.float64]) -> Command:
+        values = velocity.tolist()
         if self.profile.nu == 2:
-            return Command(float(velocity[0]), 0.0, float(velocity[1]))
-        return Command(float(velocity[0]), float(velocity[1]), float(velocity[2]))
+            return Command(values[0], 0.0, values[1])
+        return Command(values[0], values[1], values[2])
+
+
+def _result(command: Command, status: FilterStatus, reason: str, record: TickRecord) -> FilterResult:
+    """``FilterResult(command, status, reason, record)`` without the frozen dataclass's slow
+    ``__init__`` (the fields are set as it sets them)."""
+    result = _new(FilterResult)
+    result.__dict__.update(command=command, status=status, reason=reason, _record=record)
+    return result
 
 
 def _command_boxes(lower, upper, allow_reverse: bool) -> dict[bool, tuple[NDArray, NDArray]]:

@@ -54,13 +54,18 @@ class BrakingMonitor:
             buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg,arg-type]
         buffer.set_res(0, memoryview(self._excess))  # type: ignore[call-arg,arg-type]
         self._buffer = buffer
+        # the yaw axis and its emergency limits, read by every check
+        self._yaw = yaw = profile.nu - 1
+        self._yaw_decel = profile.emergency_deceleration[yaw]
+        self._yaw_jerk = profile.emergency_jerk[yaw]
 
     def load(self, people: NDArray[np.float64], motion: MotionLimits, yaw: float) -> None:
         """Use ``people`` (len(BrakingColumn), K) (the model's ``monitored`` matrix), the
         executed command's world velocity and the heading ``yaw`` [rad] for :meth:`excess`."""
         self._people[:] = people
-        self._robot[:2] = motion.robot_velocity
-        self._robot[2] = yaw
+        robot = self._robot
+        robot[0], robot[1] = motion.robot_velocity
+        robot[2] = yaw
 
     def excess(
         self,
@@ -71,27 +76,37 @@ class BrakingMonitor:
         """(K,) how much a command exceeds each person's braking bound [m/s] (<= 0: safe).
 
         ``velocity`` the command, ``accel`` its rate of change, ``measured`` the measured
-        velocity, all (nu,): the bound uses the command's own speed and acceleration, the
-        heading change its yaw rate allows while stopping, and the loaded margins.
+        velocity, all (nu,) (arrays or lists of floats): the bound uses the command's own speed
+        and acceleration, the heading change its yaw rate allows while stopping, and the loaded
+        margins.
         """
-        profile = self.profile
-        yaw = profile.nu - 1
+        self._evaluate(velocity, accel, measured)
+        return self._excess.copy()
+
+    def passes(self, velocity, accel, measured, tolerance: float) -> bool:
+        """Every person's :meth:`excess` is at most ``tolerance`` [m/s] (a NaN fails)."""
+        self._evaluate(velocity, accel, measured)
+        values = self._excess.tolist()
+        # Python's max may drop a NaN, the sum keeps it (a sum made NaN by infinities of both
+        # signs holds +inf, which fails the max)
+        total = sum(values)
+        return max(values) <= tolerance and total == total
+
+    def _evaluate(self, velocity, accel, measured) -> None:
+        """The excess of ``velocity``, ``accel`` into the result buffer (see :meth:`excess`)."""
+        profile, yaw = self.profile, self._yaw
         rate = max(abs(float(velocity[yaw])), abs(float(measured[yaw])))
         motion = self._motion
         motion[0] = translational_speed(velocity, profile)
         motion[1] = speeding_up(velocity, accel, profile)
         motion[2] = rotation_during_stop(
-            rate,
-            decel=profile.emergency_deceleration[yaw],
-            jerk=profile.emergency_jerk[yaw],
-            reaction_time=profile.t1,
+            rate, decel=self._yaw_decel, jerk=self._yaw_jerk, reaction_time=profile.t1
         )
-        if profile.nu == 3:
+        if yaw == 2:
             motion[3] = math.atan2(velocity[1], velocity[0])
         else:
             motion[3] = 0.0 if velocity[0] >= 0 else math.pi
         self._eval()
-        return self._excess.copy()
 
 
 __all__ = ["BrakingMonitor", "monitor_function"]
