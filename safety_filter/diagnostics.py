@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TypedDict
 
 import numpy as np
@@ -103,13 +103,14 @@ class StageClock:
         return now
 
 
-@dataclass
+@dataclass(slots=True)
 class TickRecord:
-    """What one tick computed (see :func:`diagnostics`)."""
+    """What one tick computed (see :func:`diagnostics`); every default immutable (one is made
+    per tick: nothing to build for the fields the tick does not reach)."""
 
     solver: str
     people: Sequence[Person] = ()
-    held: list[Hashable] = field(default_factory=list)
+    held: Sequence[Hashable] = ()
     data: TickData | None = None
     holding: frozenset[Hashable] = frozenset()
     problem: QPProblem | None = None
@@ -123,8 +124,8 @@ class TickRecord:
     build_time: float = 0.0
     solve_time: float = 0.0
     tick_time: float = 0.0
-    stages: dict[str, float] = field(default_factory=dict)
-    groups: list[Group] = field(default_factory=list)
+    stages: dict[str, float] | None = None  # None: the tick ended before its stages were kept
+    groups: Sequence[Group] = ()
 
 
 def diagnostics(record: TickRecord) -> Diagnostics:
@@ -136,7 +137,7 @@ def diagnostics(record: TickRecord) -> Diagnostics:
         build_time=record.build_time,
         solve_time=record.solve_time,
         tick_time=record.tick_time,
-        stages=dict(record.stages),
+        stages=dict(record.stages or {}),
         fallback=record.fallback,
         acceleration_cut=record.acceleration_cut,
         backing_off=record.backing_off,

@@ -266,7 +266,7 @@ class SafetyFilter:
                 gc.enable()
 
     def _record(self) -> TickRecord:
-        return TickRecord(solver=self.backend.name)
+        return TickRecord(self.backend.name)
 
     def _remember(self, result: FilterResult, record: TickRecord) -> None:
         """Tell the habituation memory (when on, and the tick had a time) who was near and
@@ -427,9 +427,7 @@ class SafetyFilter:
         vx, vy, wz = nominal.vx, nominal.vy, nominal.wz
         u_nom = (vx, wz) if self.profile.nu == 2 else (vx, vy, wz)
         low, high = self._float_boxes[vx < 0.0]
-        # np.minimum(np.maximum(u, low), high) element by element, ties resolved as numpy does
-        raised = [u if u > lo else lo for u, lo in zip(u_nom, low, strict=True)]
-        target = tuple([r if r < hi else hi for r, hi in zip(raised, high, strict=True)])
+        target = tuple(_clamped(u_nom, low, high))
         status = FilterStatus.FREE if target == u_nom else FilterStatus.CONSTRAINED
         record.build_time = clock.mark("people") - clock.start
         return self._shape(target, status, None, None, clock, record)
@@ -579,6 +577,16 @@ class SafetyFilter:
         return Command(values[0], values[1], values[2])
 
 
+def _clamped(values: Sequence[float], low: Sequence[float], high: Sequence[float]) -> list[float]:
+    """``np.minimum(np.maximum(values, low), high)`` on Python floats, element by element: the
+    same ties (the bound: its sign of zero) and a NaN kept."""
+    clamped = []
+    for u, lo, hi in zip(values, low, high, strict=True):
+        u = u if u > lo or u != u else lo
+        clamped.append(u if u < hi or u != u else hi)
+    return clamped
+
+
 def _result(command: Command, status: FilterStatus, reason: str, record: TickRecord) -> FilterResult:
     """``FilterResult(command, status, reason, record)`` without the frozen dataclass's slow
     ``__init__`` (the fields are set as it sets them)."""
@@ -620,6 +628,8 @@ def _engaged(
     """The considered engaged people as the arrival rules read them: their margin to the stop
     target and their comfortable distance, the stop distance standing (the safety distance at
     rest, :func:`~.arrival.stop_distance`), never below the footprint's reach at rest."""
+    if not any(people[index].engaged for index in data.chosen):  # only they can be engaged
+        return []
     now, found = data.model.now, []
     for slot in data.model.engaged.nonzero()[0]:
         person, row = people[data.chosen[slot]], persons[slot]

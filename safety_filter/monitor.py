@@ -54,6 +54,10 @@ class BrakingMonitor:
             buffer.set_arg(i, memoryview(array))  # type: ignore[call-arg,arg-type]
         buffer.set_res(0, memoryview(self._excess))  # type: ignore[call-arg,arg-type]
         self._buffer = buffer
+        # the same memory as flat double views: an element written or read without numpy
+        self._motion_view = memoryview(self._motion)
+        self._robot_view = memoryview(self._robot)
+        self._excess_view = memoryview(self._excess)
         # the yaw axis and its emergency limits, read by every check
         self._yaw = yaw = profile.nu - 1
         self._yaw_decel = profile.emergency_deceleration[yaw]
@@ -63,7 +67,7 @@ class BrakingMonitor:
         """Use ``people`` (len(BrakingColumn), K) (the model's ``monitored`` matrix), the
         executed command's world velocity and the heading ``yaw`` [rad] for :meth:`excess`."""
         self._people[:] = people
-        robot = self._robot
+        robot = self._robot_view
         robot[0], robot[1] = motion.robot_velocity
         robot[2] = yaw
 
@@ -86,7 +90,7 @@ class BrakingMonitor:
     def passes(self, velocity, accel, measured, tolerance: float) -> bool:
         """Every person's :meth:`excess` is at most ``tolerance`` [m/s] (a NaN fails)."""
         self._evaluate(velocity, accel, measured)
-        values = self._excess.tolist()
+        values = self._excess_view.tolist()
         # Python's max may drop a NaN, the sum keeps it (a sum made NaN by infinities of both
         # signs holds +inf, which fails the max)
         total = sum(values)
@@ -96,7 +100,7 @@ class BrakingMonitor:
         """The excess of ``velocity``, ``accel`` into the result buffer (see :meth:`excess`)."""
         profile, yaw = self.profile, self._yaw
         rate = max(abs(float(velocity[yaw])), abs(float(measured[yaw])))
-        motion = self._motion
+        motion = self._motion_view
         motion[0] = translational_speed(velocity, profile)
         motion[1] = speeding_up(velocity, accel, profile)
         motion[2] = rotation_during_stop(
