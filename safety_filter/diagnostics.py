@@ -24,6 +24,8 @@ from .qp_problem import QPProblem
 from .solvers import SolveResult
 from .types import Person
 
+_perf_counter = time.perf_counter
+
 #: The stages of a tick, in order (:attr:`Diagnostics.stages`).
 STAGES = ("validate", "people", "model", "build", "solve", "shape", "monitor")
 
@@ -85,22 +87,29 @@ class Diagnostics(TypedDict):
 
 
 class StageClock:
-    """Accumulates the time spent in each stage of a tick [s] (perf_counter: a measurement
-    reported, never a decision)."""
+    """The time spent in each stage of a tick [s] (perf_counter: a measurement reported, never a
+    decision). The tick only notes when each stage ended; :meth:`times` adds them up when read."""
 
-    __slots__ = ("_last", "start", "times")
+    __slots__ = ("_ends", "start")
 
     def __init__(self, start: float) -> None:
         self.start = start  # perf_counter at the tick's start [s]
-        self._last = start
-        self.times: dict[str, float] = {}
+        self._ends: list[tuple[str, float]] = []
 
     def mark(self, stage: str) -> float:
         """End the current stage, named ``stage``; returns the time now."""
-        now = time.perf_counter()
-        self.times[stage] = self.times.get(stage, 0.0) + (now - self._last)
-        self._last = now
+        now = _perf_counter()
+        self._ends.append((stage, now))
         return now
+
+    def times(self) -> dict[str, float]:
+        """Stage name -> time spent in it [s] (a stage marked twice: the sum), in order."""
+        times: dict[str, float] = {}
+        last = self.start
+        for stage, now in self._ends:
+            times[stage] = times.get(stage, 0.0) + (now - last)
+            last = now
+        return times
 
 
 @dataclass(slots=True)
@@ -124,7 +133,7 @@ class TickRecord:
     build_time: float = 0.0
     solve_time: float = 0.0
     tick_time: float = 0.0
-    stages: dict[str, float] | None = None  # None: the tick ended before its stages were kept
+    clock: StageClock | None = None  # None: the tick ended before its stages were kept
     groups: Sequence[Group] = ()
 
 
@@ -137,7 +146,7 @@ def diagnostics(record: TickRecord) -> Diagnostics:
         build_time=record.build_time,
         solve_time=record.solve_time,
         tick_time=record.tick_time,
-        stages=dict(record.stages or {}),
+        stages={} if record.clock is None else record.clock.times(),
         fallback=record.fallback,
         acceleration_cut=record.acceleration_cut,
         backing_off=record.backing_off,

@@ -427,7 +427,9 @@ class SafetyFilter:
         vx, vy, wz = nominal.vx, nominal.vy, nominal.wz
         u_nom = (vx, wz) if self.profile.nu == 2 else (vx, vy, wz)
         low, high = self._float_boxes[vx < 0.0]
-        target = tuple(_clamped(u_nom, low, high))
+        # np.minimum(np.maximum(u, low), high) element by element, ties resolved as numpy does
+        raised = [u if u > lo else lo for u, lo in zip(u_nom, low, strict=True)]
+        target = tuple([r if r < hi else hi for r, hi in zip(raised, high, strict=True)])
         status = FilterStatus.FREE if target == u_nom else FilterStatus.CONSTRAINED
         record.build_time = clock.mark("people") - clock.start
         return self._shape(target, status, None, None, clock, record)
@@ -523,7 +525,7 @@ class SafetyFilter:
             clock.mark("monitor")
         self.smoother.commit(proposal)
         record.acceleration_cut = proposal.cut
-        record.stages = clock.times
+        record.clock = clock
         record.tick_time = time.perf_counter() - clock.start
         return _result(self._command(proposal.velocity), status, "", record)
 
@@ -575,16 +577,6 @@ class SafetyFilter:
         if self.profile.nu == 2:
             return Command(values[0], 0.0, values[1])
         return Command(values[0], values[1], values[2])
-
-
-def _clamped(values: Sequence[float], low: Sequence[float], high: Sequence[float]) -> list[float]:
-    """``np.minimum(np.maximum(values, low), high)`` on Python floats, element by element: the
-    same ties (the bound: its sign of zero) and a NaN kept."""
-    clamped = []
-    for u, lo, hi in zip(values, low, high, strict=True):
-        u = u if u > lo or u != u else lo
-        clamped.append(u if u < hi or u != u else hi)
-    return clamped
 
 
 def _result(command: Command, status: FilterStatus, reason: str, record: TickRecord) -> FilterResult:
