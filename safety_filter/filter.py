@@ -574,9 +574,14 @@ class SafetyFilter:
 
     def _command(self, velocity: NDArray[np.float64]) -> Command:
         values = velocity.tolist()
-        if self.profile.nu == 2:
-            return Command(values[0], 0.0, values[1])
-        return Command(values[0], values[1], values[2])
+        vx, vy, wz = (values[0], 0.0, values[1]) if self.profile.nu == 2 else values
+        total = vx + vy + wz
+        # (one array's tolist: one type) not finite floats: the constructor converts or raises
+        if type(vx) is not float or total - total != 0.0:
+            return Command(vx, vy, wz)
+        command = _new(Command)  # finite floats: what the constructor would keep, without it
+        command.__dict__.update(vx=vx, vy=vy, wz=wz)
+        return command
 
 
 def _result(command: Command, status: FilterStatus, reason: str, record: TickRecord) -> FilterResult:
