@@ -536,7 +536,7 @@ class SafetyFilter:
 
     def _scaled(self, target, measured) -> tuple[Proposal | None, float]:
         """The largest scale of the translational target whose shaped command passes."""
-        values = np.asarray(target, dtype=float).tolist()
+        values: list[float] = np.asarray(target, dtype=float).tolist()
         translational = self._translational
 
         def shaped(scale: float) -> Proposal:
@@ -584,7 +584,9 @@ class SafetyFilter:
         return command
 
 
-def _result(command: Command, status: FilterStatus, reason: str, record: TickRecord) -> FilterResult:
+def _result(
+    command: Command, status: FilterStatus, reason: str, record: TickRecord
+) -> FilterResult:
     """``FilterResult(command, status, reason, record)`` without the frozen dataclass's slow
     ``__init__`` (the fields are set as it sets them)."""
     result = _new(FilterResult)

@@ -55,9 +55,10 @@ class BrakingMonitor:
         buffer.set_res(0, memoryview(self._excess))  # type: ignore[call-arg,arg-type]
         self._buffer = buffer
         # the same memory as flat double views: an element written or read without numpy
-        self._motion_view = memoryview(self._motion)
-        self._robot_view = memoryview(self._robot)
-        self._excess_view = memoryview(self._excess)
+        # (ignores: numpy declares no Buffer for 3.10)
+        self._motion_view: memoryview[float] = memoryview(self._motion)  # type: ignore[arg-type]
+        self._robot_view: memoryview[float] = memoryview(self._robot)  # type: ignore[arg-type]
+        self._excess_view: memoryview[float] = memoryview(self._excess)  # type: ignore[arg-type]
         # the yaw axis and its emergency limits, read by every check
         self._yaw = yaw = profile.nu - 1
         self._yaw_decel = profile.emergency_deceleration[yaw]

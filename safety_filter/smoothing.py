@@ -28,6 +28,7 @@ proposal's velocity and acceleration are (nu,) float64 arrays either way.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,8 +198,9 @@ class CommandSmoother:
         self.velocity = np.clip(velocity, self.lower, self.upper)
         return float(np.abs(velocity - self.velocity).max())
 
-    def propose(self, target: NDArray[np.float64]) -> Proposal:
-        """The next command towards ``target`` (nu,) within the normal limits."""
+    def propose(self, target: NDArray[np.float64] | Sequence[float]) -> Proposal:
+        """The next command towards ``target`` (nu,: an array, or a list or tuple of floats)
+        within the normal limits."""
         proposal = self._float_step(target, False)
         if proposal is not None:
             return proposal
