@@ -249,10 +249,10 @@ class CommandSmoother:
         accel_limit, jerk_limit, step_limit = self._limits_f[emergency]
         lower, upper = self._lower_f, self._upper_f
         size = 0.0  # sum of |inputs|: not finite, or beyond _ORDINARY, when one is
-        lows: list[float]
-        highs: list[float]
-        start: list[float]
-        lows, highs, start, cut = [], [], [], False
+        lows: list[float] = []
+        highs: list[float] = []
+        start: list[float] = []
+        cut = False
         for i in self._axes:
             v, a, t = v_all[i], a_all[i], t_all[i]
             if type(v) is not float or type(a) is not float or type(t) is not float:
@@ -324,14 +324,13 @@ class CommandSmoother:
                 new_velocity[i] = w
                 new_acceleration[i] = 0.0
                 cut = True
-        proposal = _new(Proposal)  # the frozen dataclass's fields, without its slow __init__
-        proposal.__dict__.update(
-            velocity=np.array(new_velocity),
-            acceleration=np.array(new_acceleration),
-            ok=ok,
-            strong=emergency,
-            cut=cut,
-        )
+        proposal = _new(Proposal)
+        fields = proposal.__dict__  # the frozen dataclass's fields, without its slow __init__
+        fields["velocity"] = np.array(new_velocity)
+        fields["acceleration"] = np.array(new_acceleration)
+        fields["ok"] = ok
+        fields["strong"] = emergency
+        fields["cut"] = cut
         return proposal
 
     def _step(self, target: NDArray[np.float64], *, emergency: bool) -> Proposal:
