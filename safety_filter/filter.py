@@ -576,7 +576,8 @@ class SafetyFilter:
         values = velocity.tolist()
         vx, vy, wz = (values[0], 0.0, values[1]) if self.profile.nu == 2 else values
         total = vx + vy + wz
-        # (one array's tolist: one type) not finite floats: the constructor converts or raises
+        # not floats (one array's tolist: all of one type) or not finite: the constructor
+        # converts or raises, naming the axis
         if type(vx) is not float or total - total != 0.0:
             return Command(vx, vy, wz)
         command = _new(Command)  # finite floats: what the constructor would keep, without it

@@ -92,8 +92,8 @@ class BrakingMonitor:
         """Every person's :meth:`excess` is at most ``tolerance`` [m/s] (a NaN fails)."""
         self._evaluate(velocity, accel, measured)
         values = self._excess_view.tolist()
-        # Python's max may drop a NaN, the sum keeps it (a sum made NaN by infinities of both
-        # signs holds +inf, which fails the max)
+        # Python's max may drop a NaN, the sum keeps it (as np.max: a sum turned NaN without a
+        # NaN term has passed +inf, so some term exceeds the tolerance and the max fails)
         total = sum(values)
         return max(values) <= tolerance and total == total
 
@@ -107,7 +107,7 @@ class BrakingMonitor:
         motion[2] = rotation_during_stop(
             rate, decel=self._yaw_decel, jerk=self._yaw_jerk, reaction_time=profile.t1
         )
-        if yaw == 2:
+        if profile.nu == 3:
             motion[3] = math.atan2(velocity[1], velocity[0])
         else:
             motion[3] = 0.0 if velocity[0] >= 0 else math.pi
