@@ -28,6 +28,7 @@ person gives no group.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import statistics
@@ -55,6 +56,13 @@ _Found = tuple[list[int], complex, float]
 #: check(members) -> (passes, per-member violation score, centre x + iy [m], radius [m])
 _Checked = tuple[bool, list[float], complex, float]
 _Check = Callable[[list[int]], _Checked]
+#: key(k) -> the sort key of person k's id (:func:`_id_key`)
+_Key = Callable[[int], tuple[int, int, str]]
+
+#: Margin of the candidate-pair test over the pair thresholds (relative, and absolute in m,
+#: m/s or cosine): far above the rounding by which its all-pairs evaluation may differ from the
+#: pair test's, so every pair the pair test links is a candidate.
+_LOOSE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -160,35 +168,62 @@ def find_groups(people: Sequence[Person], rules: GroupRules = DEFAULT_RULES) -> 
     """
     if len(people) < 2:
         return []
-    ordered = sorted(people, key=lambda p: _id_key(p.id))
-    z = np.array([complex(*p.position) for p in ordered])
-    w = np.array([complex(*p.velocity) for p in ordered])
+    z = np.array([complex(*p.position) for p in people])
+    w = np.array([complex(*p.velocity) for p in people])
+    heading = np.array([math.nan if p.heading is None else p.heading for p in people])
+    return detect_groups(z, w, heading, people.__getitem__, rules)
+
+
+def detect_groups(
+    z: _Points,
+    w: _Points,
+    heading: NDArray[np.float64],
+    person: Callable[[int], Person],
+    rules: GroupRules = DEFAULT_RULES,
+) -> list[Group]:
+    """:func:`find_groups` over arrays, in any order: positions ``z`` (x + iy [m]), velocities
+    ``w`` (vx + i vy [m/s]) and body headings ``heading`` [rad] (NaN: unknown) of n people, and
+    ``person(k)``, the person of entry k. ``person`` is called only for the people of candidate
+    pairs (their ids order the search) and of the groups found (ids, velocity, engaged), so a
+    tick in which no two people are near alike costs array operations only."""
     speed = np.abs(w)
-    walking = (speed >= rules.walking_speed).tolist()
-    standing = [k for k, p in enumerate(ordered) if not walking[k] and p.heading is not None]
-    movers = [k for k in range(len(ordered)) if walking[k]]
+    walking = speed >= rules.walking_speed
+    talkers = np.flatnonzero(~walking & ~np.isnan(heading))  # standing, body heading known
+    walkers = np.flatnonzero(walking)
     found: list[tuple[GroupKind, list[int], complex, float]] = []
-    if len(standing) >= 2:
-        heading = np.array([ordered[k].heading for k in standing], dtype=float)
-        for members, centre, radius in _conversations(z[standing], heading, rules):
-            found.append(("conversation", [standing[m] for m in members], centre, radius))
-    if len(movers) >= 2:
-        for members, centre, radius in _walking(z[movers], w[movers], speed[movers], rules):
-            found.append(("walking", [movers[m] for m in members], centre, radius))
+    if len(talkers) >= 2:
+        talker_rows = talkers.tolist()
+
+        def talker_key(k: int) -> tuple[int, int, str]:
+            return _id_key(person(talker_rows[k]).id)
+
+        for who, centre, radius in _conversations(z[talkers], heading[talkers], talker_key, rules):
+            found.append(("conversation", [talker_rows[m] for m in who], centre, radius))
+    if len(walkers) >= 2:
+        walker_rows = walkers.tolist()
+
+        def walker_key(k: int) -> tuple[int, int, str]:
+            return _id_key(person(walker_rows[k]).id)
+
+        for who, centre, radius in _walking(
+            z[walkers], w[walkers], speed[walkers], walker_key, rules
+        ):
+            found.append(("walking", [walker_rows[m] for m in who], centre, radius))
     groups = []
     for kind, who, centre, radius in found:
+        members = [person(k) for k in who]
         mean = (
-            sum([ordered[k].velocity[0] for k in who]) / len(who),
-            sum([ordered[k].velocity[1] for k in who]) / len(who),
+            sum([p.velocity[0] for p in members]) / len(members),
+            sum([p.velocity[1] for p in members]) / len(members),
         )
         groups.append(
             Group(
                 kind=kind,
-                members=tuple([ordered[k].id for k in who]),
+                members=tuple([p.id for p in members]),
                 centre=(centre.real, centre.imag),
                 radius=radius,
                 velocity=mean if kind == "walking" else (0.0, 0.0),
-                engaged=any([ordered[k].engaged for k in who]),
+                engaged=any([p.engaged for p in members]),
             )
         )
     groups.sort(key=lambda g: _id_key(g.members[0]))
@@ -210,14 +245,20 @@ def o_space_regions(groups: Sequence[Group]) -> NDArray[np.float64]:
 # --- conversation (docs/groups.md section 2) ---------------------------------------------------
 
 
-def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) -> list[_Found]:
-    """F-formations among standing people at ``z`` with body ``heading`` [rad]:
-    (member indices, o-space centre, radius)."""
-    i, j = _near_pairs(z, rules.max_member_distance)
-    if len(i) == 0:
-        return []
+def _conversations(
+    z: _Points, heading: NDArray[np.float64], key: _Key, rules: GroupRules
+) -> list[_Found]:
+    """F-formations among standing people at ``z`` with body ``heading`` [rad], ``key(k)`` the
+    sort key of person k: (member indices, o-space centre, radius)."""
     facing = np.exp(1j * heading)
     votes = z + rules.stride * facing  # transactional points: votes for the o-space centre
+    # Only near pairs whose votes meet can link (a pair's centre is the mean of their votes).
+    near = np.abs(z[:, None] - z) <= _loose(rules.max_member_distance)
+    meet = np.abs(votes[:, None] - votes) <= _loose(2.0 * rules.max_stride_offset)
+    nodes, i, j = _candidates(near & meet, key)
+    if len(i) == 0:
+        return []
+    z, facing, votes = z[nodes], facing[nodes], votes[nodes]
     cos_facing = math.cos(rules.max_facing_error)
     r = rules.body_radius
 
@@ -228,7 +269,8 @@ def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) 
     reach_i, reach_j = np.abs(to_c_i), np.abs(to_c_j)
     between = z[j] - z[i]
     link = (
-        (0.5 * np.abs(votes[j] - votes[i]) <= rules.max_stride_offset)
+        (np.abs(z[i] - z[j]) <= rules.max_member_distance)
+        & (0.5 * np.abs(votes[j] - votes[i]) <= rules.max_stride_offset)
         & ((to_c_i * facing[i].conj()).real >= cos_facing * reach_i)
         & ((to_c_j * facing[j].conj()).real >= cos_facing * reach_j)
         & (np.minimum(reach_i, reach_j) > r)
@@ -280,21 +322,29 @@ def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) 
         ]
         return False, score, centre, radius
 
-    return _partition(len(z), i[link], j[link], check)
+    return _found(nodes, _partition(len(z), i[link], j[link], check))
 
 
 # --- walking (docs/groups.md section 3) --------------------------------------------------------
 
 
-def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRules) -> list[_Found]:
-    """Walking groups among walking people at ``z`` with velocities ``w``:
-    (member indices, centroid, radius)."""
+def _walking(
+    z: _Points, w: _Points, speed: NDArray[np.float64], key: _Key, rules: GroupRules
+) -> list[_Found]:
+    """Walking groups among walking people at ``z`` with velocities ``w``, ``key(k)`` the sort
+    key of person k: (member indices, centroid, radius)."""
     along_limit, lateral_limit = rules.max_along_offset, rules.max_lateral_separation
-    i, j = _near_pairs(z, math.hypot(along_limit, lateral_limit))
-    if len(i) == 0:
-        return []
+    limit = math.hypot(along_limit, lateral_limit)
     direction = w / speed
     cos_direction = math.cos(rules.max_direction_difference)
+    # Only near pairs of alike velocities can link.
+    near = np.abs(z[:, None] - z) <= _loose(limit)
+    pace = np.abs(speed[:, None] - speed) <= _loose(rules.max_speed_difference)
+    aligned = (direction[:, None] * direction.conj()).real >= cos_direction - _LOOSE
+    nodes, i, j = _candidates(near & pace & aligned, key)
+    if len(i) == 0:
+        return []
+    z, direction, speed = z[nodes], direction[nodes], speed[nodes]
     r = rules.body_radius
 
     # Every pair near enough, tested as a group of two (vectorised over the pairs): similar
@@ -304,7 +354,8 @@ def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRul
     norm = np.abs(mean_dir)
     offset = (z[j] - z[i]) * mean_dir.conj() / np.maximum(norm, 1e-12)  # (along, across)
     link = (
-        ((direction[i] * direction[j].conj()).real >= cos_direction)
+        (np.abs(z[i] - z[j]) <= limit)
+        & ((direction[i] * direction[j].conj()).real >= cos_direction)
         & (np.abs(speed[i] - speed[j]) <= rules.max_speed_difference)
         & (norm > 1e-6)
         & (np.abs(offset.real) <= along_limit)
@@ -349,17 +400,47 @@ def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRul
         ]
         return False, score, centre, radius
 
-    return _partition(len(z), i[link], j[link], check)
+    return _found(nodes, _partition(len(z), i[link], j[link], check))
 
 
 # --- small geometry helpers ----------------------------------------------------------------------
 
 
-def _near_pairs(z: _Points, limit: float) -> tuple[_Index, _Index]:
-    """Index arrays (i, j), i < j, of the pairs of points at most ``limit`` [m] apart."""
-    i, j = np.nonzero(np.abs(z[:, None] - z[None, :]) <= limit)
-    upper = i < j
-    return i[upper], j[upper]
+def _loose(limit: float) -> float:
+    """``limit`` widened by :data:`_LOOSE` (relative and absolute) for the candidate test."""
+    return limit * (1.0 + _LOOSE) + _LOOSE
+
+
+@functools.lru_cache(maxsize=None)
+def _upper(n: int) -> NDArray[np.bool_]:
+    """The (n, n) mask of the entries above the diagonal (read-only, cached per n)."""
+    mask = np.triu(np.ones((n, n), dtype=bool), 1)
+    mask.flags.writeable = False
+    return mask
+
+
+def _candidates(close: NDArray[np.bool_], key: _Key) -> tuple[list[int], _Index, _Index]:
+    """The pairs that may link, from the (n, n) mask ``close`` (read above its diagonal): their
+    people ``nodes`` in the order of ``key`` (id order), and the pairs as index arrays (i, j)
+    into ``nodes``, i < j, in increasing (i, j) order: the order in which the search meets
+    them when it runs over all people sorted by id (docs/groups.md section 4)."""
+    a, b = np.nonzero(close & _upper(len(close)))
+    if len(a) == 0:
+        return [], a, b
+    a_list, b_list = a.tolist(), b.tolist()
+    nodes = sorted(set(a_list) | set(b_list), key=key)
+    rank = {node: position for position, node in enumerate(nodes)}
+    pairs = sorted(
+        (min(rank[p], rank[q]), max(rank[p], rank[q])) for p, q in zip(a_list, b_list, strict=True)
+    )
+    i = np.array([p for p, _ in pairs], dtype=np.intp)
+    j = np.array([q for _, q in pairs], dtype=np.intp)
+    return nodes, i, j
+
+
+def _found(nodes: list[int], found: list[_Found]) -> list[_Found]:
+    """``found``, its member indices into ``nodes`` mapped to the people of ``nodes``."""
+    return [([nodes[m] for m in members], centre, radius) for members, centre, radius in found]
 
 
 def _on_segment(point: _Points, end: _Points, r: float) -> NDArray[np.bool_]:
@@ -440,6 +521,7 @@ __all__ = [
     "Group",
     "GroupKind",
     "GroupRules",
+    "detect_groups",
     "find_groups",
     "o_space_regions",
 ]

@@ -20,6 +20,7 @@ from safety_filter.groups import (
     DEFAULT_RULES,
     Group,
     GroupRules,
+    detect_groups,
     find_groups,
     o_space_regions,
 )
@@ -411,6 +412,94 @@ def test_random_scenes_groups_obey_the_rules_and_partition_people(seed):
         assert len(group.members) >= 2
         assert list(group.members) == sorted(group.members)
         assert _satisfies_rules(group, by_id, DEFAULT_RULES), group
+
+
+# --- equivalence: the candidate-pair search against the all-pairs search it replaced ------------
+
+
+def _equivalence_scene(rng: np.random.Generator) -> tuple[list[Person], GroupRules]:
+    """A seeded scene made to meet the rules' edges: planted pairs, circles and walking rows
+    jittered around their thresholds, speeds near walking_speed, coordinates on a coarse grid
+    (exact ties in distance and score), mixed id types in a shuffled order, and now and then
+    other rules."""
+    rules = DEFAULT_RULES
+    if rng.random() < 0.3:
+        rules = replace(
+            rules,
+            stride=float(rng.uniform(0.3, 1.2)),
+            max_stride_offset=float(rng.uniform(0.1, 1.0)),
+            max_member_distance=float(rng.uniform(0.5, 3.0)),
+            max_lateral_separation=float(rng.uniform(0.3, 2.0)),
+            max_along_offset=float(rng.uniform(0.2, 1.5)),
+            max_direction_difference=float(rng.uniform(0.0, math.pi)),
+        )
+    size = float(rng.uniform(1.0, 10.0))
+    grid = float(rng.choice([0.0, 0.05, 0.1, 0.25]))  # 0: no grid
+
+    def snap(value: float) -> float:
+        return round(value / grid) * grid if grid else value
+
+    people: list[Person] = []
+    for _ in range(int(rng.integers(0, 45))):
+        x, y = snap(float(rng.uniform(0, size))), snap(float(rng.uniform(0, size)))
+        kind = rng.random()
+        if kind < 0.45:  # standing, often in a formation with the previous person
+            heading = None if rng.random() < 0.1 else float(rng.uniform(-math.pi, math.pi))
+            if people and rng.random() < 0.5 and heading is not None:
+                px, py = people[-1].position
+                gap = float(rng.choice([rules.max_member_distance, 2 * rules.stride, 1.2]))
+                gap += float(rng.choice([0.0, 1e-12, -1e-12, float(rng.normal(0, 0.2))]))
+                angle = float(rng.uniform(-math.pi, math.pi))
+                x, y = px + gap * math.cos(angle), py + gap * math.sin(angle)
+                heading = angle + math.pi + float(rng.normal(0, 0.3))
+            speed = float(rng.choice([0.0, rules.walking_speed * (1 - 1e-12), 0.1]))
+            people.append(Person(0, (x, y), (speed, 0.0), heading))
+        else:  # walking, often abreast of the previous walker
+            speed = float(rng.choice([rules.walking_speed, rng.uniform(0.3, 1.6)]))
+            angle = float(rng.normal(0.4, 0.5))
+            if people and rng.random() < 0.6:
+                prev = people[-1]
+                offset = complex(
+                    float(rng.choice([rules.max_along_offset, rng.uniform(-1, 1)])),
+                    float(rng.choice([rules.max_lateral_separation, rng.uniform(-1.5, 1.5)])),
+                )
+                direction = complex(math.cos(angle), math.sin(angle))
+                at = complex(*prev.position) + offset * direction
+                x, y = snap(at.real), snap(at.imag)
+                speed = math.hypot(*prev.velocity) + float(
+                    rng.choice([0.0, rules.max_speed_difference, float(rng.normal(0, 0.2))])
+                )
+                speed = max(speed, 0.0)
+            people.append(Person(0, (x, y), (speed * math.cos(angle), speed * math.sin(angle))))
+    ids: list[int | str] = [int(k) for k in rng.permutation(1000)[: len(people)]]
+    if rng.random() < 0.3:
+        ids = [f"p{k}" if k % 3 == 0 else k for k in ids]
+    people = [replace(p, id=pid) for p, pid in zip(people, ids, strict=True)]
+    rng.shuffle(people)  # type: ignore[arg-type]
+    return people, rules
+
+
+@pytest.mark.parametrize("chunk", range(8))
+def test_candidate_search_equals_the_all_pairs_search(chunk):
+    """find_groups (and detect_groups on strided column views, as the filter calls it) gives
+    exactly the groups of the all-pairs search it replaced (tests/groups_oracle.py): the same
+    members, and bit for bit the same centres, radii and velocities."""
+    import groups_oracle
+
+    rng = np.random.default_rng(1200 + chunk)
+    with_groups = 0
+    for _ in range(150):
+        people, rules = _equivalence_scene(rng)
+        expected = groups_oracle.find_groups(people, rules)
+        assert find_groups(people, rules) == expected
+        with_groups += bool(expected)
+        rows = np.array(
+            [(*p.position, *p.velocity, math.nan if p.heading is None else p.heading) for p in people]
+        ).reshape(len(people), 5)
+        z, w = rows[:, 0:2].view(complex)[:, 0], rows[:, 2:4].view(complex)[:, 0]
+        if len(people) >= 2:
+            assert detect_groups(z, w, rows[:, 4], people.__getitem__, rules) == expected
+    assert with_groups > 50  # the scenes do meet the rules
 
 
 # --- ETH/UCY -------------------------------------------------------------------------------------
