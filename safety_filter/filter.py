@@ -53,7 +53,7 @@ from .constraints.base import translational_speed
 from .diagnostics import Diagnostics, StageClock, TickRecord, diagnostics
 from .exceptions import HabituationFileError
 from .fallback import emergency_step
-from .groups import Group, GroupRules, find_groups
+from .groups import Group, GroupRules, detect_groups
 from .habituation import Habituation, person_calm
 from .model import NowColumn, TickModel
 from .monitor import BrakingMonitor
@@ -332,7 +332,7 @@ class SafetyFilter:
                 persons, people, chosen, table, state[:2], arrival.raised, scale, arrival.at_rest
             )
             if self.config.groups is not None:
-                record.groups = self._groups(people, chosen, table, state)
+                record.groups = self._groups(people, chosen, state)
             clock.mark("people")
             # model: the proxemic model along the plan, and every part's rows
             command, accel = self.smoother.velocity, self.smoother.acceleration
@@ -412,19 +412,28 @@ class SafetyFilter:
         record.build_time = clock.mark("people") - clock.start
         return self._shape(target, status, None, None, clock, record)
 
-    def _groups(self, people, chosen, table, state) -> list[Group]:
+    def _groups(
+        self, people: Sequence[Person], chosen: NDArray[np.int_], state: NDArray[np.float64]
+    ) -> list[Group]:
         """Detect the groups among the slots' people the robot could reach within the horizon
         (a member within the robot's and their own travel over it, plus the largest member
         distance and the footprint) and pack them; the rest cannot be entered before the next
-        ticks see them."""
-        picked = table[chosen]
-        distance = np.hypot(picked[:, 0] - state[0], picked[:, 1] - state[1])
-        travel = np.hypot(picked[:, 2], picked[:, 3]) * self._horizon_time
+        ticks see them. Reads the slots as packed (:meth:`PeopleSlots.pack`)."""
+        col = PersonColumn
+        slots = self.model.persons[: len(chosen)]
+        distance = np.hypot(slots[:, col.X] - state[0], slots[:, col.Y] - state[1])
+        travel = np.hypot(slots[:, col.VX], slots[:, col.VY]) * self._horizon_time
         near = (distance - travel <= self._group_reach).nonzero()[0]
         found: list[Group] = []
         if len(near) >= 2:
-            rules = cast(GroupRules, self.config.groups)
-            found = find_groups([people[chosen[k]] for k in near.tolist()], rules)
+            rows, index = slots[near], chosen[near].tolist()
+            found = detect_groups(
+                rows[:, col.X : col.Y + 1].view(complex)[:, 0],  # x + iy, as views
+                rows[:, col.VX : col.VY + 1].view(complex)[:, 0],
+                np.where(rows[:, col.BODY_GIVEN] > 0.0, rows[:, col.BODY_HEADING], np.nan),
+                lambda k: people[index[k]],
+                cast(GroupRules, self.config.groups),
+            )
         return pack_groups(self.model.groups, found, state[:2])
 
     def _measured(self, robot: RobotState) -> NDArray[np.float64]:

@@ -22,7 +22,7 @@ from .config import RobotProfile
 from .groups import Group
 from .proxemics.params import ProxemicParams
 from .proxemics.personalization import RubberSheet, stop_distance_terms
-from .proxemics.zones import safety_distance_towards
+from .proxemics.zones import direction_factor_abs, safety_distance_closing
 from .types import Person
 
 #: Distance of an empty slot's placeholder from the robot [m] (beyond any public zone).
@@ -30,7 +30,7 @@ EMPTY_SLOT_DISTANCE = 1e3
 
 
 _NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
-_NO_TABLE: NDArray[np.float64] = np.zeros((0, 7))
+_NO_TABLE: NDArray[np.float64] = np.zeros((0, 9))
 _NOBODY.flags.writeable = False
 _NO_TABLE.flags.writeable = False
 
@@ -52,6 +52,11 @@ class PersonColumn(enum.IntEnum):
     HOLDING = 11  # holding at the reached target (0/1; the target raised, :mod:`.arrival`)
     COMFORT_SCALE = 12  # habituation scale of the comfort terms (1: the paper's, .habituation)
     AT_REST = 13  # the stop distance is the one standing (0/1; the equilibrium rule, .arrival)
+
+
+#: Columns of :meth:`PeopleSlots.select`'s table: the person input's own columns of a person,
+#: :class:`PersonColumn` X to ENGAGED.
+TABLE_COLUMNS = PersonColumn.ENGAGED + 1
 
 
 class GroupColumn(enum.IntEnum):
@@ -104,15 +109,23 @@ class PeopleSlots:
         self.stop_model = stop_model
         #: the footprint's widest reach beyond robot_size [m]
         self._reach = max(profile.footprint_radius - params.robot_size, 0.0)
+        #: the direction factor head-on, k(0) [1]: where a person's zones reach farthest
+        self._head_on = float(direction_factor_abs(0.0, params.f_lateral, params.f_rear))
+        #: an empty slot's row, but for its position: inactive, radius r_p, comfort scale 1
+        self._empty_slot = np.zeros(len(PersonColumn))
+        self._empty_slot[PersonColumn.RADIUS] = params.r_p
+        self._empty_slot[PersonColumn.COMFORT_SCALE] = 1.0
 
     def select(
         self, people: Sequence[Person], position: NDArray[np.float64]
     ) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
-        """Indices into ``people`` of the slots (nearest first) and the people as a (P, 7)
-        table: position, velocity, body heading (NaN: none), radius (NaN: none), engaged."""
+        """Indices into ``people`` of the slots (nearest first) and the people as a
+        (P, :data:`TABLE_COLUMNS`) table: each person's row of the person input as far as it is
+        their own (:class:`PersonColumn` X to ENGAGED; the rest is the stop target's and the
+        habituation's, written by :meth:`pack`)."""
         if not people:
             return _NOBODY, _NO_TABLE
-        nan = math.nan
+        r_p = self.params.r_p
         flat: list = []  # one flat list: np.array converts it faster than a list of rows
         extend = flat.extend
         for p in people:
@@ -120,13 +133,19 @@ class PeopleSlots:
             extend(p.position)
             extend(p.velocity)
             extend(
-                (nan if heading is None else heading, nan if radius is None else radius, p.engaged)
+                (
+                    0.0 if heading is None else 1.0,
+                    0.0 if heading is None else heading,
+                    radius if radius is not None and radius > r_p else r_p,  # max(r_p, r_bbox)
+                    1.0,
+                    p.engaged,
+                )
             )
-        table = np.array(flat, dtype=float).reshape(len(people), 7)
-        distance = np.hypot(table[:, 0] - position[0], table[:, 1] - position[1])
-        r_min = np.fmax(table[:, 5], self.params.r_p)
-        speed = np.hypot(table[:, 2], table[:, 3])
-        head_on = safety_distance_towards(speed, 0.0, r_min, self.params)
+        table = np.array(flat, dtype=float).reshape(len(people), TABLE_COLUMNS)
+        col = PersonColumn
+        distance = np.hypot(table[:, col.X] - position[0], table[:, col.Y] - position[1])
+        speed = np.hypot(table[:, col.VX], table[:, col.VY])
+        head_on = safety_distance_closing(speed * self._head_on, table[:, col.RADIUS], self.params)
         candidates = (distance <= head_on * self.params.phi**4 + self._reach).nonzero()[0]
         chosen = candidates[distance[candidates].argsort(kind="stable")][: self.slots]
         return chosen, table
@@ -148,24 +167,15 @@ class PeopleSlots:
         id (None: 1 for everybody), ``at_rest`` the ids of engaged people whose stop distance is
         the one standing (:class:`~.arrival.Equilibrium`)."""
         col, used = PersonColumn, len(chosen)
-        picked = table[chosen]
-        body = np.isfinite(picked[:, 4])
-        out[:, col.X : col.Y + 1] = position + EMPTY_SLOT_DISTANCE
-        out[:, col.VX :] = 0.0
-        out[:, col.RADIUS] = self.params.r_p
-        out[:used, col.X : col.VY + 1] = picked[:, 0:4]
-        out[:used, col.BODY_GIVEN] = body
-        out[:used, col.BODY_HEADING] = np.where(body, picked[:, 4], 0.0)
-        out[:used, col.RADIUS] = np.fmax(picked[:, 5], self.params.r_p)
-        out[:used, col.USED] = 1.0
-        out[:, col.COMFORT_SCALE] = 1.0
+        out[:] = self._empty_slot
+        out[:used, :TABLE_COLUMNS] = table[chosen]
+        out[used:, col.X : col.Y + 1] = position + EMPTY_SLOT_DISTANCE
         if comfort_scale is not None:
             for row, index in enumerate(chosen.tolist()):
                 out[row, col.COMFORT_SCALE] = comfort_scale(people[index].id)
-        for slot in np.flatnonzero(picked[:, 6] > 0.5):
+        for slot in np.flatnonzero(out[:used, col.ENGAGED]):
             person = people[chosen[slot]]
             offset, factor = engaged_stop_terms(person, position, self.params, self.stop_model)
-            out[slot, col.ENGAGED] = 1.0
             out[slot, col.STOP_OFFSET] = offset
             out[slot, col.STOP_FACTOR] = factor
             out[slot, col.HOLDING] = float(person.id in holding)
@@ -195,6 +205,7 @@ __all__ = [
     "EMPTY_SLOT_DISTANCE",
     "PeopleSlots",
     "PersonColumn",
+    "TABLE_COLUMNS",
     "engaged_stop_terms",
     "pack_groups",
 ]

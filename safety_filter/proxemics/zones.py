@@ -130,8 +130,14 @@ def safety_distance_towards(
     ``speed * k(alpha)``. Unchecked, over any arithmetic: the one formula the filter, the
     plots and the metrics evaluate."""
     k = direction_factor_abs(abs_alpha, params.f_lateral, params.f_rear, arithmetic)
+    return safety_distance_closing(speed * k, r_min, params)
+
+
+def safety_distance_closing(closing, r_min, params: ProxemicParams):
+    """Eq. 1 of a person closing at ``closing`` [m/s] (speed times the direction factor) with
+    body radius ``r_min`` [m], unchecked, over any arithmetic."""
     return _eq1(
-        speed * k, r_min, f_v=params.f_v, t1=params.t1, t2=params.t2, robot_size=params.robot_size
+        closing, r_min, f_v=params.f_v, t1=params.t1, t2=params.t2, robot_size=params.robot_size
     )
 
 
