@@ -57,7 +57,7 @@ from .groups import Group, GroupRules, detect_groups
 from .habituation import Habituation, person_calm
 from .model import NowColumn, TickModel
 from .monitor import BrakingMonitor
-from .people import PeopleSlots, PersonColumn, pack_groups
+from .people import PeopleSlots, PersonColumn, TableColumn, pack_groups
 from .proxemics.params import ProxemicParams
 from .qp import QPBuilder, TickData
 from .qp_problem import QPProblem
@@ -321,7 +321,7 @@ class SafetyFilter:
         record.holding = frozenset(self.arrival.held)
 
         # people: the nearest K that may be inside their public zone
-        chosen, table = self.slots.select(people, state[:2])
+        chosen, rows = self.slots.select(people, state[:2])
         data = None
         if len(chosen):
             scale = None
@@ -329,10 +329,10 @@ class SafetyFilter:
                 scale = functools.partial(self.habituation.scale, t=self._last_t)
             persons, arrival = self.model.persons, self.arrival
             self.slots.pack(
-                persons, people, chosen, table, state[:2], arrival.raised, scale, arrival.at_rest
+                persons, people, chosen, rows, state[:2], arrival.raised, scale, arrival.at_rest
             )
             if self.config.groups is not None:
-                record.groups = self._groups(people, chosen, state)
+                record.groups = self._groups(people, chosen, rows, state)
             clock.mark("people")
             # model: the proxemic model along the plan, and every part's rows
             command, accel = self.smoother.velocity, self.smoother.acceleration
@@ -413,23 +413,26 @@ class SafetyFilter:
         return self._shape(target, status, None, None, clock, record)
 
     def _groups(
-        self, people: Sequence[Person], chosen: NDArray[np.int_], state: NDArray[np.float64]
+        self,
+        people: Sequence[Person],
+        chosen: NDArray[np.int_],
+        rows: NDArray[np.float64],
+        state: NDArray[np.float64],
     ) -> list[Group]:
-        """Detect the groups among the slots' people the robot could reach within the horizon
-        (a member within the robot's and their own travel over it, plus the largest member
-        distance and the footprint) and pack them; the rest cannot be entered before the next
-        ticks see them. Reads the slots as packed (:meth:`PeopleSlots.pack`)."""
+        """Detect the groups among the slots' people (``chosen`` and ``rows`` from
+        :meth:`PeopleSlots.select`) the robot could reach within the horizon (a member within
+        the robot's and their own travel over it, plus the largest member distance and the
+        footprint) and pack them; the rest cannot be entered before the next ticks see them."""
         col = PersonColumn
-        slots = self.model.persons[: len(chosen)]
-        distance = np.hypot(slots[:, col.X] - state[0], slots[:, col.Y] - state[1])
-        travel = np.hypot(slots[:, col.VX], slots[:, col.VY]) * self._horizon_time
-        near = (distance - travel <= self._group_reach).nonzero()[0]
+        travel = rows[:, TableColumn.SPEED] * self._horizon_time
+        near = (rows[:, TableColumn.DISTANCE] - travel <= self._group_reach).nonzero()[0]
         found: list[Group] = []
         if len(near) >= 2:
-            rows, index = slots[near], chosen[near].tolist()
+            rows, index = rows[near], chosen[near].tolist()
+            motion = rows[:, col.X : col.VY + 1].view(complex)  # (x + iy, vx + i vy), as views
             found = detect_groups(
-                rows[:, col.X : col.Y + 1].view(complex)[:, 0],  # x + iy, as views
-                rows[:, col.VX : col.VY + 1].view(complex)[:, 0],
+                motion[:, 0],
+                motion[:, 1],
                 np.where(rows[:, col.BODY_GIVEN] > 0.0, rows[:, col.BODY_HEADING], np.nan),
                 lambda k: people[index[k]],
                 cast(GroupRules, self.config.groups),

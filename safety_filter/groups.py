@@ -250,12 +250,14 @@ def _conversations(
 ) -> list[_Found]:
     """F-formations among standing people at ``z`` with body ``heading`` [rad], ``key(k)`` the
     sort key of person k: (member indices, o-space centre, radius)."""
+    a, b = _near_pairs(z, rules.max_member_distance)
+    if len(a) == 0:
+        return []
     facing = np.exp(1j * heading)
     votes = z + rules.stride * facing  # transactional points: votes for the o-space centre
-    # Only near pairs whose votes meet can link (a pair's centre is the mean of their votes).
-    near = np.abs(z[:, None] - z) <= _loose(rules.max_member_distance)
-    meet = np.abs(votes[:, None] - votes) <= _loose(2.0 * rules.max_stride_offset)
-    nodes, i, j = _candidates(near & meet, key)
+    # Only pairs whose votes meet can link (a pair's centre is the mean of their votes).
+    meet = np.abs(votes[a] - votes[b]) <= _loose(2.0 * rules.max_stride_offset)
+    nodes, i, j = _candidates(a[meet], b[meet], key)
     if len(i) == 0:
         return []
     z, facing, votes = z[nodes], facing[nodes], votes[nodes]
@@ -335,13 +337,16 @@ def _walking(
     key of person k: (member indices, centroid, radius)."""
     along_limit, lateral_limit = rules.max_along_offset, rules.max_lateral_separation
     limit = math.hypot(along_limit, lateral_limit)
+    a, b = _near_pairs(z, limit)
+    if len(a) == 0:
+        return []
     direction = w / speed
     cos_direction = math.cos(rules.max_direction_difference)
-    # Only near pairs of alike velocities can link.
-    near = np.abs(z[:, None] - z) <= _loose(limit)
-    pace = np.abs(speed[:, None] - speed) <= _loose(rules.max_speed_difference)
-    aligned = (direction[:, None] * direction.conj()).real >= cos_direction - _LOOSE
-    nodes, i, j = _candidates(near & pace & aligned, key)
+    # Only pairs of alike velocities can link.
+    alike = (np.abs(speed[a] - speed[b]) <= _loose(rules.max_speed_difference)) & (
+        (direction[a] * direction[b].conj()).real >= cos_direction - _LOOSE
+    )
+    nodes, i, j = _candidates(a[alike], b[alike], key)
     if len(i) == 0:
         return []
     z, direction, speed = z[nodes], direction[nodes], speed[nodes]
@@ -412,19 +417,27 @@ def _loose(limit: float) -> float:
 
 
 @functools.lru_cache(maxsize=None)
-def _upper(n: int) -> NDArray[np.bool_]:
-    """The (n, n) mask of the entries above the diagonal (read-only, cached per n)."""
-    mask = np.triu(np.ones((n, n), dtype=bool), 1)
-    mask.flags.writeable = False
-    return mask
+def _all_pairs(n: int) -> tuple[_Index, _Index]:
+    """Index arrays (i, j), i < j, of all pairs of n points, in increasing (i, j) order
+    (read-only, cached per n)."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
 
 
-def _candidates(close: NDArray[np.bool_], key: _Key) -> tuple[list[int], _Index, _Index]:
-    """The pairs that may link, from the (n, n) mask ``close`` (read above its diagonal): their
-    people ``nodes`` in the order of ``key`` (id order), and the pairs as index arrays (i, j)
-    into ``nodes``, i < j, in increasing (i, j) order: the order in which the search meets
-    them when it runs over all people sorted by id (docs/groups.md section 4)."""
-    a, b = np.nonzero(close & _upper(len(close)))
+def _near_pairs(z: _Points, limit: float) -> tuple[_Index, _Index]:
+    """Index arrays (a, b), a < b, of the pairs of points at most ``limit`` [m] apart (with
+    the candidate test's margin), in increasing (a, b) order."""
+    i, j = _all_pairs(len(z))
+    near = (np.abs(z[i] - z[j]) <= _loose(limit)).nonzero()[0]
+    return i[near], j[near]
+
+
+def _candidates(a: _Index, b: _Index, key: _Key) -> tuple[list[int], _Index, _Index]:
+    """The pairs that may link, (a[k], b[k]): their people ``nodes`` in the order of ``key``
+    (id order), and the pairs as index arrays (i, j) into ``nodes``, i < j, in increasing
+    (i, j) order: the order in which the search meets them when it runs over all people sorted
+    by id (docs/groups.md section 4)."""
     if len(a) == 0:
         return [], a, b
     a_list, b_list = a.tolist(), b.tolist()

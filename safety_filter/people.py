@@ -29,12 +29,6 @@ from .types import Person
 EMPTY_SLOT_DISTANCE = 1e3
 
 
-_NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
-_NO_TABLE: NDArray[np.float64] = np.zeros((0, 9))
-_NOBODY.flags.writeable = False
-_NO_TABLE.flags.writeable = False
-
-
 class PersonColumn(enum.IntEnum):
     """Columns of the per-tick function's person input (one row per slot), world frame."""
 
@@ -54,9 +48,23 @@ class PersonColumn(enum.IntEnum):
     AT_REST = 13  # the stop distance is the one standing (0/1; the equilibrium rule, .arrival)
 
 
-#: Columns of :meth:`PeopleSlots.select`'s table: the person input's own columns of a person,
-#: :class:`PersonColumn` X to ENGAGED.
-TABLE_COLUMNS = PersonColumn.ENGAGED + 1
+class TableColumn(enum.IntEnum):
+    """Columns of :meth:`PeopleSlots.select`'s rows beyond a person's own columns of the person
+    input (:class:`PersonColumn` X to ENGAGED, the same indices)."""
+
+    DISTANCE = PersonColumn.ENGAGED + 1  # from the robot's reference point [m]
+    SPEED = PersonColumn.ENGAGED + 2  # [m/s]
+
+
+#: A person's own columns of the person input: :class:`PersonColumn` X to ENGAGED.
+OWN_COLUMNS = PersonColumn.ENGAGED + 1
+#: Columns of :meth:`PeopleSlots.select`'s rows: the own columns, then :class:`TableColumn`.
+ROW_COLUMNS = OWN_COLUMNS + len(TableColumn)
+
+_NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
+_NO_ROWS: NDArray[np.float64] = np.zeros((0, ROW_COLUMNS))
+_NOBODY.flags.writeable = False
+_NO_ROWS.flags.writeable = False
 
 
 class GroupColumn(enum.IntEnum):
@@ -119,12 +127,11 @@ class PeopleSlots:
     def select(
         self, people: Sequence[Person], position: NDArray[np.float64]
     ) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
-        """Indices into ``people`` of the slots (nearest first) and the people as a
-        (P, :data:`TABLE_COLUMNS`) table: each person's row of the person input as far as it is
-        their own (:class:`PersonColumn` X to ENGAGED; the rest is the stop target's and the
-        habituation's, written by :meth:`pack`)."""
+        """Indices into ``people`` of the slots (nearest first) and their rows, in slot order:
+        each person's own columns of the person input (:class:`PersonColumn` X to ENGAGED),
+        then their distance and speed (:class:`TableColumn`)."""
         if not people:
-            return _NOBODY, _NO_TABLE
+            return _NOBODY, _NO_ROWS
         r_p = self.params.r_p
         flat: list = []  # one flat list: np.array converts it faster than a list of rows
         extend = flat.extend
@@ -139,36 +146,39 @@ class PeopleSlots:
                     radius if radius is not None and radius > r_p else r_p,  # max(r_p, r_bbox)
                     1.0,
                     p.engaged,
+                    0.0,  # distance and speed, below
+                    0.0,
                 )
             )
-        table = np.array(flat, dtype=float).reshape(len(people), TABLE_COLUMNS)
+        table = np.array(flat, dtype=float).reshape(len(people), ROW_COLUMNS)
         col = PersonColumn
-        distance = np.hypot(table[:, col.X] - position[0], table[:, col.Y] - position[1])
-        speed = np.hypot(table[:, col.VX], table[:, col.VY])
+        distance, speed = table[:, TableColumn.DISTANCE], table[:, TableColumn.SPEED]
+        np.hypot(table[:, col.X] - position[0], table[:, col.Y] - position[1], out=distance)
+        np.hypot(table[:, col.VX], table[:, col.VY], out=speed)
         head_on = safety_distance_closing(speed * self._head_on, table[:, col.RADIUS], self.params)
         candidates = (distance <= head_on * self.params.phi**4 + self._reach).nonzero()[0]
         chosen = candidates[distance[candidates].argsort(kind="stable")][: self.slots]
-        return chosen, table
+        return chosen, table[chosen]
 
     def pack(
         self,
         out: NDArray[np.float64],
         people: Sequence[Person],
         chosen: NDArray[np.int_],
-        table: NDArray[np.float64],
+        rows: NDArray[np.float64],
         position: NDArray[np.float64],
         holding: Collection[Hashable] = (),
         comfort_scale: Callable[[Hashable], float] | None = None,
         at_rest: Collection[Hashable] = (),
     ) -> None:
-        """Write the slots into ``out`` (K, len(PersonColumn)) in full: ``chosen`` and ``table``
+        """Write the slots into ``out`` (K, len(PersonColumn)) in full: ``chosen`` and ``rows``
         from :meth:`select`, ``holding`` the ids of engaged people whose stop target is raised
         (:class:`~.arrival.ArrivalHold`), ``comfort_scale`` each person's habituation scale by
         id (None: 1 for everybody), ``at_rest`` the ids of engaged people whose stop distance is
         the one standing (:class:`~.arrival.Equilibrium`)."""
         col, used = PersonColumn, len(chosen)
         out[:] = self._empty_slot
-        out[:used, :TABLE_COLUMNS] = table[chosen]
+        out[:used, :OWN_COLUMNS] = rows[:, :OWN_COLUMNS]
         out[used:, col.X : col.Y + 1] = position + EMPTY_SLOT_DISTANCE
         if comfort_scale is not None:
             for row, index in enumerate(chosen.tolist()):
@@ -205,7 +215,9 @@ __all__ = [
     "EMPTY_SLOT_DISTANCE",
     "PeopleSlots",
     "PersonColumn",
-    "TABLE_COLUMNS",
+    "OWN_COLUMNS",
+    "ROW_COLUMNS",
+    "TableColumn",
     "engaged_stop_terms",
     "pack_groups",
 ]
