@@ -423,20 +423,17 @@ class SafetyFilter:
         :meth:`PeopleSlots.select`) the robot could reach within the horizon (a member within
         the robot's and their own travel over it, plus the largest member distance and the
         footprint) and pack them; the rest cannot be entered before the next ticks see them."""
-        col = PersonColumn
         travel = rows[:, TableColumn.SPEED] * self._horizon_time
-        near = (rows[:, TableColumn.DISTANCE] - travel <= self._group_reach).nonzero()[0]
-        found: list[Group] = []
-        if len(near) >= 2:
-            rows, index = rows[near], chosen[near].tolist()
-            motion = rows[:, col.X : col.VY + 1].view(complex)  # (x + iy, vx + i vy), as views
-            found = detect_groups(
-                motion[:, 0],
-                motion[:, 1],
-                np.where(rows[:, col.BODY_GIVEN] > 0.0, rows[:, col.BODY_HEADING], np.nan),
-                lambda k: people[index[k]],
-                cast(GroupRules, self.config.groups),
-            )
+        near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
+        motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x + iy, vx + i vy
+        found = detect_groups(
+            motion[:, 0],
+            motion[:, 1],
+            rows[:, TableColumn.HEADING],
+            lambda k: people[chosen[k]],
+            cast(GroupRules, self.config.groups),
+            among=near,
+        )
         return pack_groups(self.model.groups, found, state[:2])
 
     def _measured(self, robot: RobotState) -> NDArray[np.float64]:

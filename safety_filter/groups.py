@@ -180,17 +180,24 @@ def detect_groups(
     heading: NDArray[np.float64],
     person: Callable[[int], Person],
     rules: GroupRules = DEFAULT_RULES,
+    among: NDArray[np.bool_] | None = None,
 ) -> list[Group]:
     """:func:`find_groups` over arrays, in any order: positions ``z`` (x + iy [m]), velocities
-    ``w`` (vx + i vy [m/s]) and body headings ``heading`` [rad] (NaN: unknown) of n people, and
-    ``person(k)``, the person of entry k. ``person`` is called only for the people of candidate
-    pairs (their ids order the search) and of the groups found (ids, velocity, engaged), so a
-    tick in which no two people are near alike costs array operations only."""
+    ``w`` (vx + i vy [m/s]) and body headings ``heading`` [rad] (NaN: unknown) of n people,
+    ``person(k)`` the person of entry k, and ``among`` the entries to search (None: all).
+    ``person`` is called only for the people of candidate pairs (their ids order the search)
+    and of the groups found (ids, velocity, engaged), so a tick in which no two people are near
+    and alike costs a few array operations only."""
     speed = np.abs(w)
     walking = speed >= rules.walking_speed
-    talkers = np.flatnonzero(~walking & ~np.isnan(heading))  # standing, body heading known
-    walkers = np.flatnonzero(walking)
+    known = heading == heading  # the body heading is known
+    if among is not None:
+        walking &= among
+        known &= among
     found: list[tuple[GroupKind, list[int], complex, float]] = []
+    talkers = known.nonzero()[0]
+    if len(talkers) >= 2:
+        talkers = talkers[~walking[talkers]]  # standing
     if len(talkers) >= 2:
         talker_rows = talkers.tolist()
 
@@ -199,6 +206,7 @@ def detect_groups(
 
         for who, centre, radius in _conversations(z[talkers], heading[talkers], talker_key, rules):
             found.append(("conversation", [talker_rows[m] for m in who], centre, radius))
+    walkers = walking.nonzero()[0]
     if len(walkers) >= 2:
         walker_rows = walkers.tolist()
 
@@ -340,16 +348,13 @@ def _walking(
     a, b = _near_pairs(z, limit)
     if len(a) == 0:
         return []
-    direction = w / speed
     cos_direction = math.cos(rules.max_direction_difference)
-    # Only pairs of alike velocities can link.
-    alike = (np.abs(speed[a] - speed[b]) <= _loose(rules.max_speed_difference)) & (
-        (direction[a] * direction[b].conj()).real >= cos_direction - _LOOSE
-    )
-    nodes, i, j = _candidates(a[alike], b[alike], key)
+    a, b = _alike_pairs(a, b, w, speed, cos_direction, rules.max_speed_difference)
+    nodes, i, j = _candidates(a, b, key)
     if len(i) == 0:
         return []
-    z, direction, speed = z[nodes], direction[nodes], speed[nodes]
+    z, w, speed = z[nodes], w[nodes], speed[nodes]
+    direction = w / speed
     r = rules.body_radius
 
     # Every pair near enough, tested as a group of two (vectorised over the pairs): similar
@@ -431,6 +436,38 @@ def _near_pairs(z: _Points, limit: float) -> tuple[_Index, _Index]:
     i, j = _all_pairs(len(z))
     near = (np.abs(z[i] - z[j]) <= _loose(limit)).nonzero()[0]
     return i[near], j[near]
+
+
+_NO_PAIR: _Index = np.zeros(0, dtype=np.intp)
+_NO_PAIR.flags.writeable = False
+
+#: Up to this many pairs, :func:`_alike_pairs` tests them one by one in plain Python (cheaper
+#: than a dozen array operations); above it, over arrays.
+_FEW_PAIRS = 24
+
+
+def _alike_pairs(
+    a: _Index, b: _Index, w: _Points, speed: NDArray[np.float64], cos_limit: float, pace: float
+) -> tuple[_Index, _Index]:
+    """The pairs (a[k], b[k]) of walkers whose velocities ``w`` may be alike: speeds within
+    ``pace`` [m/s] and directions within the angle whose cosine is ``cos_limit`` (with the
+    candidate test's margin)."""
+    pace, cos_limit = _loose(pace), cos_limit - _LOOSE
+    if len(a) > _FEW_PAIRS:
+        sa, sb = speed[a], speed[b]
+        alike = (np.abs(sa - sb) <= pace) & ((w[a] * w[b].conj()).real >= cos_limit * sa * sb)
+        return a[alike], b[alike]
+    ws, sp = w.tolist(), speed.tolist()
+    keep = [
+        k
+        for k, (p, q) in enumerate(zip(a.tolist(), b.tolist(), strict=True))
+        if abs(sp[p] - sp[q]) <= pace
+        and (ws[p] * ws[q].conjugate()).real >= cos_limit * sp[p] * sp[q]
+    ]
+    if not keep:
+        return _NO_PAIR, _NO_PAIR
+    index = np.array(keep, dtype=np.intp)
+    return a[index], b[index]
 
 
 def _candidates(a: _Index, b: _Index, key: _Key) -> tuple[list[int], _Index, _Index]:

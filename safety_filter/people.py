@@ -54,12 +54,21 @@ class TableColumn(enum.IntEnum):
 
     DISTANCE = PersonColumn.ENGAGED + 1  # from the robot's reference point [m]
     SPEED = PersonColumn.ENGAGED + 2  # [m/s]
+    HEADING = PersonColumn.ENGAGED + 3  # body heading [rad], NaN: unknown
 
 
 #: A person's own columns of the person input: :class:`PersonColumn` X to ENGAGED.
 OWN_COLUMNS = PersonColumn.ENGAGED + 1
 #: Columns of :meth:`PeopleSlots.select`'s rows: the own columns, then :class:`TableColumn`.
 ROW_COLUMNS = OWN_COLUMNS + len(TableColumn)
+
+# The columns the hot paths index, as plain ints and slices (cheaper than enum lookups).
+_MOTION = slice(int(PersonColumn.X), int(PersonColumn.VY) + 1)  # x, y, vx, vy
+_POSITION = slice(int(PersonColumn.X), int(PersonColumn.Y) + 1)
+_OWN = slice(0, int(OWN_COLUMNS))
+_DISTANCE, _SPEED = int(TableColumn.DISTANCE), int(TableColumn.SPEED)
+_DISTANCE_SPEED = slice(_DISTANCE, _SPEED + 1)
+_ENGAGED = int(PersonColumn.ENGAGED)
 
 _NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
 _NO_ROWS: NDArray[np.float64] = np.zeros((0, ROW_COLUMNS))
@@ -119,6 +128,13 @@ class PeopleSlots:
         self._reach = max(profile.footprint_radius - params.robot_size, 0.0)
         #: the direction factor head-on, k(0) [1]: where a person's zones reach farthest
         self._head_on = float(direction_factor_abs(0.0, params.f_lateral, params.f_rear))
+        #: a person's row of the table but for their position and velocity: no body heading,
+        #: radius r_p, used, not engaged
+        self._row = np.zeros(ROW_COLUMNS)
+        self._row[PersonColumn.RADIUS] = params.r_p
+        self._row[PersonColumn.USED] = 1.0
+        self._row[TableColumn.HEADING] = math.nan
+        self._origin = np.zeros(4)  # (px, py, 0, 0): the robot's position [m], no velocity
         #: an empty slot's row, but for its position: inactive, radius r_p, comfort scale 1
         self._empty_slot = np.zeros(len(PersonColumn))
         self._empty_slot[PersonColumn.RADIUS] = params.r_p
@@ -129,33 +145,41 @@ class PeopleSlots:
     ) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
         """Indices into ``people`` of the slots (nearest first) and their rows, in slot order:
         each person's own columns of the person input (:class:`PersonColumn` X to ENGAGED),
-        then their distance and speed (:class:`TableColumn`)."""
+        then their distance, speed and body heading (:class:`TableColumn`)."""
         if not people:
             return _NOBODY, _NO_ROWS
-        r_p = self.params.r_p
-        flat: list = []  # one flat list: np.array converts it faster than a list of rows
-        extend = flat.extend
-        for p in people:
-            heading, radius = p.heading, p.radius
+        motion: list[float] = []  # x, y, vx, vy of everybody; one flat list converts fastest
+        extend = motion.extend
+        special = []  # who has a body heading, a bounding-box radius or is engaged: few
+        for index, p in enumerate(people):
             extend(p.position)
             extend(p.velocity)
-            extend(
-                (
-                    0.0 if heading is None else 1.0,
-                    0.0 if heading is None else heading,
-                    radius if radius is not None and radius > r_p else r_p,  # max(r_p, r_bbox)
-                    1.0,
-                    p.engaged,
-                    0.0,  # distance and speed, below
-                    0.0,
-                )
-            )
-        table = np.array(flat, dtype=float).reshape(len(people), ROW_COLUMNS)
-        col = PersonColumn
-        distance, speed = table[:, TableColumn.DISTANCE], table[:, TableColumn.SPEED]
-        np.hypot(table[:, col.X] - position[0], table[:, col.Y] - position[1], out=distance)
-        np.hypot(table[:, col.VX], table[:, col.VY], out=speed)
-        head_on = safety_distance_closing(speed * self._head_on, table[:, col.RADIUS], self.params)
+            if p.heading is not None or p.radius is not None or p.engaged:
+                special.append(index)
+        count, col = len(people), PersonColumn
+        table = np.empty((count, ROW_COLUMNS))
+        table[:] = self._row
+        moving = np.array(motion).reshape(count, 4)
+        table[:, _MOTION] = moving
+        r_p = self.params.r_p
+        r_min: float | NDArray[np.float64] = r_p  # max(r_p, r_bbox) of everybody
+        for index in special:
+            p = people[index]
+            heading, radius = p.heading, p.radius
+            row = table[index]
+            if heading is not None:
+                row[col.BODY_GIVEN] = 1.0
+                row[col.BODY_HEADING] = row[TableColumn.HEADING] = heading
+            if radius is not None and radius > r_p:
+                row[col.RADIUS] = radius
+                r_min = table[:, col.RADIUS]
+            row[col.ENGAGED] = float(p.engaged)
+        # distance and speed with one hypot: of (x - px, vx) and (y - py, vy)
+        self._origin[:2] = position
+        moving -= self._origin
+        np.hypot(moving[:, 0::2], moving[:, 1::2], out=table[:, _DISTANCE_SPEED])
+        distance, speed = table[:, _DISTANCE], table[:, _SPEED]
+        head_on = safety_distance_closing(speed * self._head_on, r_min, self.params)
         candidates = (distance <= head_on * self.params.phi**4 + self._reach).nonzero()[0]
         chosen = candidates[distance[candidates].argsort(kind="stable")][: self.slots]
         return chosen, table[chosen]
@@ -178,12 +202,12 @@ class PeopleSlots:
         the one standing (:class:`~.arrival.Equilibrium`)."""
         col, used = PersonColumn, len(chosen)
         out[:] = self._empty_slot
-        out[:used, :OWN_COLUMNS] = rows[:, :OWN_COLUMNS]
-        out[used:, col.X : col.Y + 1] = position + EMPTY_SLOT_DISTANCE
+        out[:used, _OWN] = rows[:, _OWN]
+        out[used:, _POSITION] = position + EMPTY_SLOT_DISTANCE
         if comfort_scale is not None:
             for row, index in enumerate(chosen.tolist()):
                 out[row, col.COMFORT_SCALE] = comfort_scale(people[index].id)
-        for slot in np.flatnonzero(out[:used, col.ENGAGED]):
+        for slot in rows[:, _ENGAGED].nonzero()[0].tolist():
             person = people[chosen[slot]]
             offset, factor = engaged_stop_terms(person, position, self.params, self.stop_model)
             out[slot, col.STOP_OFFSET] = offset

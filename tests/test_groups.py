@@ -481,8 +481,8 @@ def _equivalence_scene(rng: np.random.Generator) -> tuple[list[Person], GroupRul
 
 @pytest.mark.parametrize("chunk", range(8))
 def test_candidate_search_equals_the_all_pairs_search(chunk):
-    """find_groups (and detect_groups on strided column views, as the filter calls it) gives
-    exactly the groups of the all-pairs search it replaced (tests/groups_oracle.py): the same
+    """find_groups (and detect_groups on strided column views, as the filter calls it, over all
+    or some of the people) gives exactly the groups of the all-pairs search it replaced (tests/groups_oracle.py): the same
     members, and bit for bit the same centres, radii and velocities."""
     import groups_oracle
 
@@ -499,6 +499,10 @@ def test_candidate_search_equals_the_all_pairs_search(chunk):
         z, w = rows[:, 0:2].view(complex)[:, 0], rows[:, 2:4].view(complex)[:, 0]
         if len(people) >= 2:
             assert detect_groups(z, w, rows[:, 4], people.__getitem__, rules) == expected
+            among = rng.random(len(people)) < 0.7
+            some = [p for p, keep in zip(people, among, strict=True) if keep]
+            found = detect_groups(z, w, rows[:, 4], people.__getitem__, rules, among=among)
+            assert found == groups_oracle.find_groups(some, rules)
     assert with_groups > 50  # the scenes do meet the rules
 
 
