@@ -426,11 +426,12 @@ class SafetyFilter:
         travel = rows[:, TableColumn.SPEED] * self._horizon_time
         near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
         motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x + iy, vx + i vy
+        index = chosen.tolist()
         found = detect_groups(
             motion[:, 0],
             motion[:, 1],
             rows[:, TableColumn.HEADING],
-            lambda k: people[chosen[k]],
+            lambda k: people[index[k]],
             cast(GroupRules, self.config.groups),
             among=near,
         )

@@ -223,10 +223,12 @@ def pack_groups(
     the groups written, in slot order. A group that holds the engaged person is kept out of too:
     the robot approaches it as a unit, stopping at the engaged member's personalized distance or
     at the group's o-space boundary, whichever it meets first."""
+    out[:] = 0.0
+    if not groups:
+        return []
     kept = list(groups)
     kept.sort(key=lambda g: math.hypot(g.centre[0] - position[0], g.centre[1] - position[1]))
     kept = kept[: len(out)]
-    out[:] = 0.0
     for row, group in enumerate(kept):
         out[row, GroupColumn.CX : GroupColumn.CY + 1] = group.centre
         out[row, GroupColumn.VX : GroupColumn.VY + 1] = group.velocity
