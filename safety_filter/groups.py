@@ -18,8 +18,12 @@ their sources are in docs/groups.md (sections 1-4); in short:
 The search is a graph one (docs/groups.md section 4): a pair is linked when it passes the rule
 as a group of two; the connected components are checked as whole groups, and a component that
 fails loses its worst member until the rest passes (the removed members are searched again among
-themselves). The result does not depend on the order of the input: people are sorted by id first,
-and members and groups are reported in id order.
+themselves). Array tests of necessary conditions first find the candidate pairs (most ticks have
+none, and end there); only their people are sorted by id and only they get the pair test, so the
+search sees the numbers, in the order, of one over all pairs of people sorted by id. The result
+does not depend on the order of the input, and members and groups are reported in id order.
+:func:`detect_groups` is the search over arrays (the filter's entry point), :func:`find_groups`
+the same over :class:`~safety_filter.types.Person` objects.
 
 :func:`o_space_regions` packs the groups' regions as the (G, 3) rows ``(cx, cy, radius)`` that a
 keep-out constraint reads. Nothing here validates the people (the filter does that); zero or one
@@ -421,7 +425,7 @@ def _loose(limit: float) -> float:
     return limit * (1.0 + _LOOSE) + _LOOSE
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _all_pairs(n: int) -> tuple[_Index, _Index]:
     """Index arrays (i, j), i < j, of all pairs of n points, in increasing (i, j) order
     (read-only, cached per n)."""

@@ -241,8 +241,6 @@ __all__ = [
     "EMPTY_SLOT_DISTANCE",
     "PeopleSlots",
     "PersonColumn",
-    "OWN_COLUMNS",
-    "ROW_COLUMNS",
     "TableColumn",
     "engaged_stop_terms",
     "pack_groups",

@@ -482,8 +482,9 @@ def _equivalence_scene(rng: np.random.Generator) -> tuple[list[Person], GroupRul
 @pytest.mark.parametrize("chunk", range(8))
 def test_candidate_search_equals_the_all_pairs_search(chunk):
     """find_groups (and detect_groups on strided column views, as the filter calls it, over all
-    or some of the people) gives exactly the groups of the all-pairs search it replaced (tests/groups_oracle.py): the same
-    members, and bit for bit the same centres, radii and velocities."""
+    or some of the people) gives exactly the groups of the all-pairs search it replaced
+    (tests/groups_oracle.py): the same members, and bit for bit the same centres, radii and
+    velocities."""
     import groups_oracle
 
     rng = np.random.default_rng(1200 + chunk)
@@ -494,7 +495,7 @@ def test_candidate_search_equals_the_all_pairs_search(chunk):
         assert find_groups(people, rules) == expected
         with_groups += bool(expected)
         rows = np.array(
-            [(*p.position, *p.velocity, math.nan if p.heading is None else p.heading) for p in people]
+            [(*p.position, *p.velocity, np.nan if p.heading is None else p.heading) for p in people]
         ).reshape(len(people), 5)
         z, w = rows[:, 0:2].view(complex)[:, 0], rows[:, 2:4].view(complex)[:, 0]
         if len(people) >= 2:
