@@ -52,7 +52,9 @@ from .constraints import Layout, motion_limits, parts_for
 from .constraints.base import translational_speed
 from .diagnostics import Diagnostics, StageClock, TickRecord, diagnostics
 from .exceptions import HabituationFileError
+from .facing import Facing
 from .fallback import emergency_step
+from .group_memory import GroupMemory
 from .groups import Group, GroupRules, detect_groups
 from .habituation import Habituation, person_calm
 from .model import NowColumn, TickModel
@@ -149,6 +151,10 @@ class SafetyFilter:
         if cfg.equilibrium is not None:
             min_vx = float(self.profile.min_velocity[0])
             self.arrival = Equilibrium(cfg.equilibrium, self.profile.nu, min_vx, cfg.dt)
+        self.facing: Facing | None = None  # the engaged group's o-space centre (.facing)
+        if cfg.facing is not None and cfg.groups is not None:
+            reach = self.profile.footprint_radius
+            self.facing = Facing(cfg.facing, self.profile.nu, reach, cfg.dt)
         stop_model = None
         if cfg.personalization is not None:
             from .proxemics.personalization import RubberSheet
@@ -162,6 +168,8 @@ class SafetyFilter:
         self._upper = np.asarray(self.profile.max_velocity)
         self._boxes = _command_boxes(self._lower, self._upper, self.config.allow_reverse)
         self._horizon_time = cfg.horizon * cfg.dt
+        hold = 0.0 if cfg.groups is None else cfg.groups.hold
+        self.group_memory = GroupMemory(hold, cfg.dt)  # groups missed on a tick (.group_memory)
         if cfg.groups is not None:
             corners = np.asarray(self.profile.footprint_corners)
             self._group_reach = (
@@ -173,9 +181,11 @@ class SafetyFilter:
             reverse: (tuple(low.tolist()), tuple(high.tolist()))
             for reverse, (low, high) in self._boxes.items()
         }
-        self._shift = _shifted_blocks(layout)
+        # the previous plan's entries the shifted plan holds, (B, nu) indices into x
+        self._shift = _shifted_blocks(layout)[:, None] * layout.nu + np.arange(layout.nu)
         self._translational = list(self.profile.translational_axes)
         self._hard_rows = _hard_prefix(self.builder.hard_rows)
+        self._excess = _Excess(int(self.builder.hard_rows.sum()), layout.n)
         self.reset()
 
     # --- public -------------------------------------------------------------------------------
@@ -185,6 +195,9 @@ class SafetyFilter:
         self.smoother.reset()
         self.tracks.reset()
         self.arrival.reset()
+        self.group_memory.reset()
+        if self.facing is not None:
+            self.facing.reset()
         if self.habituation is not None:
             self.habituation.close()  # the encounters in progress end here
         self.last_problem: QPProblem | None = None
@@ -317,6 +330,8 @@ class SafetyFilter:
         box_low = low[0]
         reference, low, high = self.arrival.reference(u_nom, low, high, state)
         record.backing_off = bool(low[0] < box_low)  # vx may reverse: the one exception
+        if self.facing is not None and not record.backing_off:  # at an engaged group: turn
+            reference, record.facing = self.facing.reference(reference, state)
         target = np.minimum(np.maximum(reference, low), high)
         record.holding = frozenset(self.arrival.held)
 
@@ -340,7 +355,7 @@ class SafetyFilter:
             linearization = self._linearization(target)
             outputs = self.model.evaluate(state, linearization, motion)
             clock.mark("model")
-            if outputs.considered.any():
+            if np.count_nonzero(outputs.considered):
                 data = TickData(
                     profile=profile,
                     params=self.params,
@@ -355,12 +370,15 @@ class SafetyFilter:
                     chosen=tuple(chosen.tolist()),
                 )
         record.data = data
+        speed = translational_speed(self.smoother.velocity, profile)
         self.arrival.after_tick(
             self._last_t,
             state,
-            translational_speed(self.smoother.velocity, profile),
+            speed,
             [] if data is None else _engaged(data, people, self.model.persons, self.params),
         )
+        if self.facing is not None:
+            self.facing.after_tick(self._last_t, state, speed, record.groups)
         if data is None:  # nobody inside a public zone: no QP
             self.last_problem, self.last_solution = None, None
             record.build_time = clock.mark("people") - start
@@ -391,7 +409,7 @@ class SafetyFilter:
         record.x = x
         self.last_solution = x
         u0 = np.minimum(np.maximum(x[:nu], low), high)  # the solver's tolerance, not beyond
-        free = np.abs(u0 - u_nom).max() <= 1e-6
+        free = all(abs(d) <= 1e-6 for d in (u0 - u_nom).tolist())  # NaN: not free
         if free:
             u0 = u_nom
         status = FilterStatus.FREE if free else FilterStatus.CONSTRAINED
@@ -399,8 +417,10 @@ class SafetyFilter:
 
     def _nobody(self, nominal: Command, clock: StageClock, record: TickRecord) -> FilterResult:
         """The tick without people: the nominal clamped to the command box, shaped; the plan
-        and the arrival hold are forgotten."""
+        and the arrival hold and the facing rule's group are forgotten."""
         self.arrival.reset()
+        if self.facing is not None:
+            self.facing.reset()
         self.last_problem, self.last_solution = None, None
         vx, vy, wz = nominal.vx, nominal.vy, nominal.wz
         u_nom = (vx, wz) if self.profile.nu == 2 else (vx, vy, wz)
@@ -422,7 +442,9 @@ class SafetyFilter:
         """Detect the groups among the slots' people (``chosen`` and ``rows`` from
         :meth:`PeopleSlots.select`) the robot could reach within the horizon (a member within
         the robot's and their own travel over it, plus the largest member distance and the
-        footprint) and pack them; the rest cannot be entered before the next ticks see them."""
+        footprint), add those the detector reported within the last ``GroupRules.hold``
+        seconds (:class:`~.group_memory.GroupMemory`), and pack them; the rest cannot be
+        entered before the next ticks see them."""
         travel = rows[:, TableColumn.SPEED] * self._horizon_time
         near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
         motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x + iy, vx + i vy
@@ -435,7 +457,8 @@ class SafetyFilter:
             cast(GroupRules, self.config.groups),
             among=near,
         )
-        return pack_groups(self.model.groups, found, state[:2])
+        kept = self.group_memory.update(self._last_t, found)  # and those missed just now
+        return pack_groups(self.model.groups, kept, state[:2])
 
     def _measured(self, robot: RobotState) -> NDArray[np.float64]:
         """The measured body-frame velocity in the command's axes (nu,)."""
@@ -463,23 +486,28 @@ class SafetyFilter:
         if result.status is not SolveStatus.SOLVED or result.x is None:
             return f"solver {result.solver}: {result.status.value} ({result.raw_status})"
         x = result.x
-        rows = self._hard_rows if problem.hard_rows is self.builder.hard_rows else problem.hard_rows
-        residual = problem.G[rows] @ x
-        residual -= problem.h[rows]
-        # np.max propagates NaN (Python's max may drop it)
-        violation = float(
-            np.max((residual.max(initial=0.0), (problem.lb - x).max(), (x - problem.ub).max()))
-        )
+        rows: slice | NDArray[np.bool_]
+        if problem.hard_rows is self.builder.hard_rows:
+            rows, excess = self._hard_rows, self._excess
+        else:  # another problem's mask (None: every row)
+            mask = problem.hard_rows
+            rows = slice(None) if mask is None else mask
+            excess = _Excess(problem.m if mask is None else int(np.count_nonzero(mask)), problem.n)
+        # G x - h on the hard rows, lb - x and x - ub in one array; its max propagates NaN
+        np.matmul(problem.G[rows], x, out=excess.rows)
+        np.subtract(excess.rows, problem.h[rows], out=excess.rows)
+        np.subtract(problem.lb, x, out=excess.low)
+        np.subtract(x, problem.ub, out=excess.high)
+        violation = float(excess.values.max(initial=0.0))
         if not violation <= HARD_ROW_TOLERANCE:  # NaN fails too
             return f"solver {result.solver}: hard constraint violated by {violation:.2e}"
         return ""
 
     def _linearization(self, target: NDArray[np.float64]) -> NDArray[np.float64]:
         """The previous plan shifted by one step (re-blocked), or the nominal command held."""
-        count, nu = len(self.blocks), self.profile.nu
         if self.last_solution is None:
-            return np.tile(target, (count, 1))
-        return self.last_solution[: count * nu].reshape(count, nu)[self._shift]
+            return np.tile(target, (len(self.blocks), 1))
+        return self.last_solution.take(self._shift)
 
     def _shape(
         self,
@@ -614,12 +642,25 @@ def _hard_prefix(hard_rows: NDArray[np.bool_]) -> slice | NDArray[np.bool_]:
     return slice(0, count) if hard_rows[:count].all() else hard_rows
 
 
+class _Excess:
+    """A buffer for the hard-row check of :meth:`SafetyFilter._failure`: ``rows`` (the hard
+    rows' G x - h), ``low`` (lb - x), ``high`` (x - ub), views of ``values``."""
+
+    __slots__ = ("high", "low", "rows", "values")
+
+    def __init__(self, rows: int, n: int) -> None:
+        self.values = np.empty(rows + 2 * n)
+        self.rows, self.low, self.high = self.values[:rows], self.values[rows:-n], self.values[-n:]
+
+
 def _non_finite(problem: QPProblem) -> str:
     """The names of the QP's arrays holding NaN or inf ("" when all are finite).
 
-    Fast path: a sum is finite exactly when every term is (the entries are far below the
-    overflow threshold: |G| and |q| are O(1e3), |h| <= FILLER)."""
-    if math.isfinite(problem.q.sum() + problem.G.sum() + problem.h.sum()):
+    Fast path: a sum of squares (a dot product: cheaper than a numpy reduction) is finite only
+    when every term is; when it is not (or overflows, far above these entries: |G| and |q| are
+    O(1e3), |h| <= FILLER), the arrays are tested one by one."""
+    q, G, h = problem.q, problem.G.reshape(-1), problem.h
+    if math.isfinite(q.dot(q) + G.dot(G) + h.dot(h)):
         return ""
     names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
     return ", ".join(names)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,8 +96,12 @@ class Backend:
         ):
             status = SolveStatus.TIME_LIMIT
         if x is not None:
-            x = np.asarray(x, dtype=float).reshape(-1)
-            if not np.isfinite(x).all():
+            x = np.asarray(x, dtype=float)
+            if x.ndim != 1:
+                x = x.reshape(-1)
+            # a sum of squares is finite only when every term is (when it is not, or overflows,
+            # the entries are tested); a dot product is cheaper than a numpy reduction
+            if not (math.isfinite(x.dot(x)) or np.isfinite(x).all()):
                 x, status = None, SolveStatus.FAILED
         if status is not SolveStatus.SOLVED:
             x = None if status is not SolveStatus.INACCURATE else x
