@@ -55,11 +55,11 @@ from .exceptions import HabituationFileError
 from .facing import Facing
 from .fallback import emergency_step
 from .group_memory import GroupMemory
-from .groups import Group, GroupRules, find_groups
+from .groups import Group, GroupRules, detect_groups
 from .habituation import Habituation, person_calm
 from .model import NowColumn, TickModel
 from .monitor import BrakingMonitor
-from .people import PeopleSlots, PersonColumn, pack_groups
+from .people import PeopleSlots, PersonColumn, TableColumn, pack_groups
 from .proxemics.params import ProxemicParams
 from .qp import QPBuilder, TickData
 from .qp_problem import QPProblem
@@ -338,7 +338,7 @@ class SafetyFilter:
         record.holding = frozenset(self.arrival.held)
 
         # people: the nearest K that may be inside their public zone
-        chosen, table = self.slots.select(people, state[:2])
+        chosen, rows = self.slots.select(people, state[:2])
         data = None
         if len(chosen):
             scale = None
@@ -346,10 +346,10 @@ class SafetyFilter:
                 scale = functools.partial(self.habituation.scale, t=self._last_t)
             persons, arrival = self.model.persons, self.arrival
             self.slots.pack(
-                persons, people, chosen, table, state[:2], arrival.raised, scale, arrival.at_rest
+                persons, people, chosen, rows, state[:2], arrival.raised, scale, arrival.at_rest
             )
             if self.config.groups is not None:
-                record.groups = self._groups(people, chosen, table, state)
+                record.groups = self._groups(people, chosen, rows, state)
             clock.mark("people")
             # model: the proxemic model along the plan, and every part's rows
             command, accel = self.smoother.velocity, self.smoother.acceleration
@@ -434,20 +434,31 @@ class SafetyFilter:
         record.build_time = clock.mark("people") - clock.start
         return self._shape(target, status, None, None, clock, record)
 
-    def _groups(self, people, chosen, table, state) -> list[Group]:
-        """Detect the groups among the slots' people the robot could reach within the horizon
-        (a member within the robot's and their own travel over it, plus the largest member
-        distance and the footprint), add those the detector reported within the last
-        ``GroupRules.hold`` seconds (:class:`~.group_memory.GroupMemory`), and pack them; the
-        rest cannot be entered before the next ticks see them."""
-        picked = table[chosen]
-        distance = np.hypot(picked[:, 0] - state[0], picked[:, 1] - state[1])
-        travel = np.hypot(picked[:, 2], picked[:, 3]) * self._horizon_time
-        near = (distance - travel <= self._group_reach).nonzero()[0]
-        found: list[Group] = []
-        if len(near) >= 2:
-            rules = cast(GroupRules, self.config.groups)
-            found = find_groups([people[chosen[k]] for k in near.tolist()], rules)
+    def _groups(
+        self,
+        people: Sequence[Person],
+        chosen: NDArray[np.int_],
+        rows: NDArray[np.float64],
+        state: NDArray[np.float64],
+    ) -> list[Group]:
+        """Detect the groups among the slots' people (``chosen`` and ``rows`` from
+        :meth:`PeopleSlots.select`) the robot could reach within the horizon (a member within
+        the robot's and their own travel over it, plus the largest member distance and the
+        footprint), add those the detector reported within the last ``GroupRules.hold``
+        seconds (:class:`~.group_memory.GroupMemory`), and pack them; the rest cannot be
+        entered before the next ticks see them."""
+        travel = rows[:, TableColumn.SPEED] * self._horizon_time
+        near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
+        motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x + iy, vx + i vy
+        index = chosen.tolist()
+        found = detect_groups(
+            motion[:, 0],
+            motion[:, 1],
+            rows[:, TableColumn.HEADING],
+            lambda k: people[index[k]],
+            cast(GroupRules, self.config.groups),
+            among=near,
+        )
         kept = self.group_memory.update(self._last_t, found)  # and those missed just now
         return pack_groups(self.model.groups, kept, state[:2])
 

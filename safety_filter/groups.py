@@ -18,8 +18,12 @@ their sources are in docs/groups.md (sections 1-4); in short:
 The search is a graph one (docs/groups.md section 4): a pair is linked when it passes the rule
 as a group of two; the connected components are checked as whole groups, and a component that
 fails loses its worst member until the rest passes (the removed members are searched again among
-themselves). The result does not depend on the order of the input: people are sorted by id first,
-and members and groups are reported in id order.
+themselves). Array tests of necessary conditions first find the candidate pairs (most ticks have
+none, and end there); only their people are sorted by id and only they get the pair test, so the
+search sees the numbers, in the order, of one over all pairs of people sorted by id. The result
+does not depend on the order of the input, and members and groups are reported in id order.
+:func:`detect_groups` is the search over arrays (the filter's entry point), :func:`find_groups`
+the same over :class:`~safety_filter.types.Person` objects.
 
 :func:`o_space_regions` packs the groups' regions as the (G, 3) rows ``(cx, cy, radius)`` that a
 keep-out constraint reads. Nothing here validates the people (the filter does that); zero or one
@@ -28,6 +32,7 @@ person gives no group.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import statistics
@@ -55,6 +60,13 @@ _Found = tuple[list[int], complex, float]
 #: check(members) -> (passes, per-member violation score, centre x + iy [m], radius [m])
 _Checked = tuple[bool, list[float], complex, float]
 _Check = Callable[[list[int]], _Checked]
+#: key(k) -> the sort key of person k's id (:func:`_id_key`)
+_Key = Callable[[int], tuple[int, int, str]]
+
+#: Margin of the candidate-pair test over the pair thresholds (relative, and absolute in m,
+#: m/s or cosine): far above the rounding by which its all-pairs evaluation may differ from the
+#: pair test's, so every pair the pair test links is a candidate.
+_LOOSE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -165,35 +177,70 @@ def find_groups(people: Sequence[Person], rules: GroupRules = DEFAULT_RULES) -> 
     """
     if len(people) < 2:
         return []
-    ordered = sorted(people, key=lambda p: _id_key(p.id))
-    z = np.array([complex(*p.position) for p in ordered])
-    w = np.array([complex(*p.velocity) for p in ordered])
+    z = np.array([complex(*p.position) for p in people])
+    w = np.array([complex(*p.velocity) for p in people])
+    heading = np.array([math.nan if p.heading is None else p.heading for p in people])
+    return detect_groups(z, w, heading, people.__getitem__, rules)
+
+
+def detect_groups(
+    z: _Points,
+    w: _Points,
+    heading: NDArray[np.float64],
+    person: Callable[[int], Person],
+    rules: GroupRules = DEFAULT_RULES,
+    among: NDArray[np.bool_] | None = None,
+) -> list[Group]:
+    """:func:`find_groups` over arrays, in any order: positions ``z`` (x + iy [m]), velocities
+    ``w`` (vx + i vy [m/s]) and body headings ``heading`` [rad] (NaN: unknown) of n people,
+    ``person(k)`` the person of entry k, and ``among`` the entries to search (None: all).
+    ``person`` is called only for the people of candidate pairs (their ids order the search)
+    and of the groups found (ids, velocity, engaged), so a tick in which no two people are near
+    and alike costs a few array operations only."""
     speed = np.abs(w)
-    walking = (speed >= rules.walking_speed).tolist()
-    standing = [k for k, p in enumerate(ordered) if not walking[k] and p.heading is not None]
-    movers = [k for k in range(len(ordered)) if walking[k]]
+    walking = speed >= rules.walking_speed
+    known = heading == heading  # the body heading is known
+    if among is not None:
+        walking &= among
+        known &= among
     found: list[tuple[GroupKind, list[int], complex, float]] = []
-    if len(standing) >= 2:
-        heading = np.array([ordered[k].heading for k in standing], dtype=float)
-        for members, centre, radius in _conversations(z[standing], heading, rules):
-            found.append(("conversation", [standing[m] for m in members], centre, radius))
-    if len(movers) >= 2:
-        for members, centre, radius in _walking(z[movers], w[movers], speed[movers], rules):
-            found.append(("walking", [movers[m] for m in members], centre, radius))
+    talkers = known.nonzero()[0]
+    if len(talkers) >= 2:
+        talkers = talkers[~walking[talkers]]  # standing
+    if len(talkers) >= 2:
+        talker_rows = talkers.tolist()
+
+        def talker_key(k: int) -> tuple[int, int, str]:
+            return _id_key(person(talker_rows[k]).id)
+
+        for who, centre, radius in _conversations(z[talkers], heading[talkers], talker_key, rules):
+            found.append(("conversation", [talker_rows[m] for m in who], centre, radius))
+    walkers = walking.nonzero()[0]
+    if len(walkers) >= 2:
+        walker_rows = walkers.tolist()
+
+        def walker_key(k: int) -> tuple[int, int, str]:
+            return _id_key(person(walker_rows[k]).id)
+
+        for who, centre, radius in _walking(
+            z[walkers], w[walkers], speed[walkers], walker_key, rules
+        ):
+            found.append(("walking", [walker_rows[m] for m in who], centre, radius))
     groups = []
     for kind, who, centre, radius in found:
+        members = [person(k) for k in who]
         mean = (
-            sum([ordered[k].velocity[0] for k in who]) / len(who),
-            sum([ordered[k].velocity[1] for k in who]) / len(who),
+            sum([p.velocity[0] for p in members]) / len(members),
+            sum([p.velocity[1] for p in members]) / len(members),
         )
         groups.append(
             Group(
                 kind=kind,
-                members=tuple([ordered[k].id for k in who]),
+                members=tuple([p.id for p in members]),
                 centre=(centre.real, centre.imag),
                 radius=radius,
                 velocity=mean if kind == "walking" else (0.0, 0.0),
-                engaged=any([ordered[k].engaged for k in who]),
+                engaged=any([p.engaged for p in members]),
             )
         )
     groups.sort(key=lambda g: _id_key(g.members[0]))
@@ -215,14 +262,22 @@ def o_space_regions(groups: Sequence[Group]) -> NDArray[np.float64]:
 # --- conversation (docs/groups.md section 2) ---------------------------------------------------
 
 
-def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) -> list[_Found]:
-    """F-formations among standing people at ``z`` with body ``heading`` [rad]:
-    (member indices, o-space centre, radius)."""
-    i, j = _near_pairs(z, rules.max_member_distance)
-    if len(i) == 0:
+def _conversations(
+    z: _Points, heading: NDArray[np.float64], key: _Key, rules: GroupRules
+) -> list[_Found]:
+    """F-formations among standing people at ``z`` with body ``heading`` [rad], ``key(k)`` the
+    sort key of person k: (member indices, o-space centre, radius)."""
+    a, b = _near_pairs(z, rules.max_member_distance)
+    if len(a) == 0:
         return []
     facing = np.exp(1j * heading)
     votes = z + rules.stride * facing  # transactional points: votes for the o-space centre
+    # Only pairs whose votes meet can link (a pair's centre is the mean of their votes).
+    meet = np.abs(votes[a] - votes[b]) <= _loose(2.0 * rules.max_stride_offset)
+    nodes, i, j = _candidates(a[meet], b[meet], key)
+    if len(i) == 0:
+        return []
+    z, facing, votes = z[nodes], facing[nodes], votes[nodes]
     cos_facing = math.cos(rules.max_facing_error)
     r = rules.body_radius
 
@@ -233,7 +288,8 @@ def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) 
     reach_i, reach_j = np.abs(to_c_i), np.abs(to_c_j)
     between = z[j] - z[i]
     link = (
-        (0.5 * np.abs(votes[j] - votes[i]) <= rules.max_stride_offset)
+        (np.abs(z[i] - z[j]) <= rules.max_member_distance)
+        & (0.5 * np.abs(votes[j] - votes[i]) <= rules.max_stride_offset)
         & ((to_c_i * facing[i].conj()).real >= cos_facing * reach_i)
         & ((to_c_j * facing[j].conj()).real >= cos_facing * reach_j)
         & (np.minimum(reach_i, reach_j) > r)
@@ -285,21 +341,29 @@ def _conversations(z: _Points, heading: NDArray[np.float64], rules: GroupRules) 
         ]
         return False, score, centre, radius
 
-    return _partition(len(z), i[link], j[link], check)
+    return _found(nodes, _partition(len(z), i[link], j[link], check))
 
 
 # --- walking (docs/groups.md section 3) --------------------------------------------------------
 
 
-def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRules) -> list[_Found]:
-    """Walking groups among walking people at ``z`` with velocities ``w``:
-    (member indices, centroid, radius)."""
+def _walking(
+    z: _Points, w: _Points, speed: NDArray[np.float64], key: _Key, rules: GroupRules
+) -> list[_Found]:
+    """Walking groups among walking people at ``z`` with velocities ``w``, ``key(k)`` the sort
+    key of person k: (member indices, centroid, radius)."""
     along_limit, lateral_limit = rules.max_along_offset, rules.max_lateral_separation
-    i, j = _near_pairs(z, math.hypot(along_limit, lateral_limit))
+    limit = math.hypot(along_limit, lateral_limit)
+    a, b = _near_pairs(z, limit)
+    if len(a) == 0:
+        return []
+    cos_direction = math.cos(rules.max_direction_difference)
+    a, b = _alike_pairs(a, b, w, speed, cos_direction, rules.max_speed_difference)
+    nodes, i, j = _candidates(a, b, key)
     if len(i) == 0:
         return []
+    z, w, speed = z[nodes], w[nodes], speed[nodes]
     direction = w / speed
-    cos_direction = math.cos(rules.max_direction_difference)
     r = rules.body_radius
 
     # Every pair near enough, tested as a group of two (vectorised over the pairs): similar
@@ -309,7 +373,8 @@ def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRul
     norm = np.abs(mean_dir)
     offset = (z[j] - z[i]) * mean_dir.conj() / np.maximum(norm, 1e-12)  # (along, across)
     link = (
-        ((direction[i] * direction[j].conj()).real >= cos_direction)
+        (np.abs(z[i] - z[j]) <= limit)
+        & ((direction[i] * direction[j].conj()).real >= cos_direction)
         & (np.abs(speed[i] - speed[j]) <= rules.max_speed_difference)
         & (norm > 1e-6)
         & (np.abs(offset.real) <= along_limit)
@@ -354,17 +419,87 @@ def _walking(z: _Points, w: _Points, speed: NDArray[np.float64], rules: GroupRul
         ]
         return False, score, centre, radius
 
-    return _partition(len(z), i[link], j[link], check)
+    return _found(nodes, _partition(len(z), i[link], j[link], check))
 
 
 # --- small geometry helpers ----------------------------------------------------------------------
 
 
+def _loose(limit: float) -> float:
+    """``limit`` widened by :data:`_LOOSE` (relative and absolute) for the candidate test."""
+    return limit * (1.0 + _LOOSE) + _LOOSE
+
+
+@functools.cache
+def _all_pairs(n: int) -> tuple[_Index, _Index]:
+    """Index arrays (i, j), i < j, of all pairs of n points, in increasing (i, j) order
+    (read-only, cached per n)."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
+
+
 def _near_pairs(z: _Points, limit: float) -> tuple[_Index, _Index]:
-    """Index arrays (i, j), i < j, of the pairs of points at most ``limit`` [m] apart."""
-    i, j = np.nonzero(np.abs(z[:, None] - z[None, :]) <= limit)
-    upper = i < j
-    return i[upper], j[upper]
+    """Index arrays (a, b), a < b, of the pairs of points at most ``limit`` [m] apart (with
+    the candidate test's margin), in increasing (a, b) order."""
+    i, j = _all_pairs(len(z))
+    near = (np.abs(z[i] - z[j]) <= _loose(limit)).nonzero()[0]
+    return i[near], j[near]
+
+
+_NO_PAIR: _Index = np.zeros(0, dtype=np.intp)
+_NO_PAIR.flags.writeable = False
+
+#: Up to this many pairs, :func:`_alike_pairs` tests them one by one in plain Python (cheaper
+#: than a dozen array operations); above it, over arrays.
+_FEW_PAIRS = 24
+
+
+def _alike_pairs(
+    a: _Index, b: _Index, w: _Points, speed: NDArray[np.float64], cos_limit: float, pace: float
+) -> tuple[_Index, _Index]:
+    """The pairs (a[k], b[k]) of walkers whose velocities ``w`` may be alike: speeds within
+    ``pace`` [m/s] and directions within the angle whose cosine is ``cos_limit`` (with the
+    candidate test's margin)."""
+    pace, cos_limit = _loose(pace), cos_limit - _LOOSE
+    if len(a) > _FEW_PAIRS:
+        sa, sb = speed[a], speed[b]
+        alike = (np.abs(sa - sb) <= pace) & ((w[a] * w[b].conj()).real >= cos_limit * sa * sb)
+        return a[alike], b[alike]
+    ws, sp = w.tolist(), speed.tolist()
+    keep = [
+        k
+        for k, (p, q) in enumerate(zip(a.tolist(), b.tolist(), strict=True))
+        if abs(sp[p] - sp[q]) <= pace
+        and (ws[p] * ws[q].conjugate()).real >= cos_limit * sp[p] * sp[q]
+    ]
+    if not keep:
+        return _NO_PAIR, _NO_PAIR
+    index = np.array(keep, dtype=np.intp)
+    return a[index], b[index]
+
+
+def _candidates(a: _Index, b: _Index, key: _Key) -> tuple[list[int], _Index, _Index]:
+    """The pairs that may link, (a[k], b[k]): their people ``nodes`` in the order of ``key``
+    (id order), and the pairs as index arrays (i, j) into ``nodes``, i < j, in increasing
+    (i, j) order: the order in which the search meets them when it runs over all people sorted
+    by id (docs/groups.md section 4)."""
+    if len(a) == 0:
+        return [], a, b
+    a_list, b_list = a.tolist(), b.tolist()
+    nodes = sorted(set(a_list) | set(b_list), key=key)
+    rank = {node: position for position, node in enumerate(nodes)}
+    pairs = sorted(
+        (min(rank[p], rank[q]), max(rank[p], rank[q])) for p, q in zip(a_list, b_list, strict=True)
+    )
+    i = np.array([p for p, _ in pairs], dtype=np.intp)
+    j = np.array([q for _, q in pairs], dtype=np.intp)
+    return nodes, i, j
+
+
+def _found(nodes: list[int], found: list[_Found]) -> list[_Found]:
+    """``found``, its member indices into ``nodes`` mapped to the people of ``nodes``."""
+    return [([nodes[m] for m in members], centre, radius) for members, centre, radius in found]
 
 
 def _on_segment(point: _Points, end: _Points, r: float) -> NDArray[np.bool_]:
@@ -445,6 +580,7 @@ __all__ = [
     "Group",
     "GroupKind",
     "GroupRules",
+    "detect_groups",
     "find_groups",
     "o_space_regions",
 ]

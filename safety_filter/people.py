@@ -22,17 +22,11 @@ from .config import RobotProfile
 from .groups import Group
 from .proxemics.params import ProxemicParams
 from .proxemics.personalization import RubberSheet, stop_distance_terms
-from .proxemics.zones import safety_distance_towards
+from .proxemics.zones import direction_factor_abs, safety_distance_closing
 from .types import Person
 
 #: Distance of an empty slot's placeholder from the robot [m] (beyond any public zone).
 EMPTY_SLOT_DISTANCE = 1e3
-
-
-_NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
-_NO_TABLE: NDArray[np.float64] = np.zeros((0, 7))
-_NOBODY.flags.writeable = False
-_NO_TABLE.flags.writeable = False
 
 
 class PersonColumn(enum.IntEnum):
@@ -52,6 +46,34 @@ class PersonColumn(enum.IntEnum):
     HOLDING = 11  # holding at the reached target (0/1; the target raised, :mod:`.arrival`)
     COMFORT_SCALE = 12  # habituation scale of the comfort terms (1: the paper's, .habituation)
     AT_REST = 13  # the stop distance is the one standing (0/1; the equilibrium rule, .arrival)
+
+
+class TableColumn(enum.IntEnum):
+    """Columns of :meth:`PeopleSlots.select`'s rows beyond a person's own columns of the person
+    input (:class:`PersonColumn` X to ENGAGED, the same indices)."""
+
+    DISTANCE = PersonColumn.ENGAGED + 1  # from the robot's reference point [m]
+    SPEED = PersonColumn.ENGAGED + 2  # [m/s]
+    HEADING = PersonColumn.ENGAGED + 3  # body heading [rad], NaN: unknown
+
+
+#: A person's own columns of the person input: :class:`PersonColumn` X to ENGAGED.
+OWN_COLUMNS = PersonColumn.ENGAGED + 1
+#: Columns of :meth:`PeopleSlots.select`'s rows: the own columns, then :class:`TableColumn`.
+ROW_COLUMNS = OWN_COLUMNS + len(TableColumn)
+
+# The columns the hot paths index, as plain ints and slices (cheaper than enum lookups).
+_MOTION = slice(int(PersonColumn.X), int(PersonColumn.VY) + 1)  # x, y, vx, vy
+_POSITION = slice(int(PersonColumn.X), int(PersonColumn.Y) + 1)
+_OWN = slice(0, int(OWN_COLUMNS))
+_DISTANCE, _SPEED = int(TableColumn.DISTANCE), int(TableColumn.SPEED)
+_DISTANCE_SPEED = slice(_DISTANCE, _SPEED + 1)
+_ENGAGED = int(PersonColumn.ENGAGED)
+
+_NOBODY: NDArray[np.int_] = np.zeros(0, dtype=int)
+_NO_ROWS: NDArray[np.float64] = np.zeros((0, ROW_COLUMNS))
+_NOBODY.flags.writeable = False
+_NO_ROWS.flags.writeable = False
 
 
 class GroupColumn(enum.IntEnum):
@@ -104,68 +126,90 @@ class PeopleSlots:
         self.stop_model = stop_model
         #: the footprint's widest reach beyond robot_size [m]
         self._reach = max(profile.footprint_radius - params.robot_size, 0.0)
+        #: the direction factor head-on, k(0) [1]: where a person's zones reach farthest
+        self._head_on = float(direction_factor_abs(0.0, params.f_lateral, params.f_rear))
+        #: a person's row of the table but for their position and velocity: no body heading,
+        #: radius r_p, used, not engaged
+        self._row = np.zeros(ROW_COLUMNS)
+        self._row[PersonColumn.RADIUS] = params.r_p
+        self._row[PersonColumn.USED] = 1.0
+        self._row[TableColumn.HEADING] = math.nan
+        self._origin = np.zeros(4)  # (px, py, 0, 0): the robot's position [m], no velocity
+        #: an empty slot's row, but for its position: inactive, radius r_p, comfort scale 1
+        self._empty_slot = np.zeros(len(PersonColumn))
+        self._empty_slot[PersonColumn.RADIUS] = params.r_p
+        self._empty_slot[PersonColumn.COMFORT_SCALE] = 1.0
 
     def select(
         self, people: Sequence[Person], position: NDArray[np.float64]
     ) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
-        """Indices into ``people`` of the slots (nearest first) and the people as a (P, 7)
-        table: position, velocity, body heading (NaN: none), radius (NaN: none), engaged."""
+        """Indices into ``people`` of the slots (nearest first) and their rows, in slot order:
+        each person's own columns of the person input (:class:`PersonColumn` X to ENGAGED),
+        then their distance, speed and body heading (:class:`TableColumn`)."""
         if not people:
-            return _NOBODY, _NO_TABLE
-        nan = math.nan
-        flat: list = []  # one flat list: np.array converts it faster than a list of rows
-        extend = flat.extend
-        for p in people:
-            heading, radius = p.heading, p.radius
+            return _NOBODY, _NO_ROWS
+        motion: list[float] = []  # x, y, vx, vy of everybody; one flat list converts fastest
+        extend = motion.extend
+        special = []  # who has a body heading, a bounding-box radius or is engaged: few
+        for index, p in enumerate(people):
             extend(p.position)
             extend(p.velocity)
-            extend(
-                (nan if heading is None else heading, nan if radius is None else radius, p.engaged)
-            )
-        table = np.array(flat, dtype=float).reshape(len(people), 7)
-        distance = np.hypot(table[:, 0] - position[0], table[:, 1] - position[1])
-        r_min = np.fmax(table[:, 5], self.params.r_p)
-        speed = np.hypot(table[:, 2], table[:, 3])
-        head_on = safety_distance_towards(speed, 0.0, r_min, self.params)
+            if p.heading is not None or p.radius is not None or p.engaged:
+                special.append(index)
+        count, col = len(people), PersonColumn
+        table = np.empty((count, ROW_COLUMNS))
+        table[:] = self._row
+        moving = np.array(motion).reshape(count, 4)
+        table[:, _MOTION] = moving
+        r_p = self.params.r_p
+        r_min: float | NDArray[np.float64] = r_p  # max(r_p, r_bbox) of everybody
+        for index in special:
+            p = people[index]
+            heading, radius = p.heading, p.radius
+            row = table[index]
+            if heading is not None:
+                row[col.BODY_GIVEN] = 1.0
+                row[col.BODY_HEADING] = row[TableColumn.HEADING] = heading
+            if radius is not None and radius > r_p:
+                row[col.RADIUS] = radius
+                r_min = table[:, col.RADIUS]
+            row[col.ENGAGED] = float(p.engaged)
+        # distance and speed with one hypot: of (x - px, vx) and (y - py, vy)
+        self._origin[:2] = position
+        moving -= self._origin
+        np.hypot(moving[:, 0::2], moving[:, 1::2], out=table[:, _DISTANCE_SPEED])
+        distance, speed = table[:, _DISTANCE], table[:, _SPEED]
+        head_on = safety_distance_closing(speed * self._head_on, r_min, self.params)
         candidates = (distance <= head_on * self.params.phi**4 + self._reach).nonzero()[0]
         chosen = candidates[distance[candidates].argsort(kind="stable")][: self.slots]
-        return chosen, table
+        return chosen, table[chosen]
 
     def pack(
         self,
         out: NDArray[np.float64],
         people: Sequence[Person],
         chosen: NDArray[np.int_],
-        table: NDArray[np.float64],
+        rows: NDArray[np.float64],
         position: NDArray[np.float64],
         holding: Collection[Hashable] = (),
         comfort_scale: Callable[[Hashable], float] | None = None,
         at_rest: Collection[Hashable] = (),
     ) -> None:
-        """Write the slots into ``out`` (K, len(PersonColumn)) in full: ``chosen`` and ``table``
+        """Write the slots into ``out`` (K, len(PersonColumn)) in full: ``chosen`` and ``rows``
         from :meth:`select`, ``holding`` the ids of engaged people whose stop target is raised
         (:class:`~.arrival.ArrivalHold`), ``comfort_scale`` each person's habituation scale by
         id (None: 1 for everybody), ``at_rest`` the ids of engaged people whose stop distance is
         the one standing (:class:`~.arrival.Equilibrium`)."""
         col, used = PersonColumn, len(chosen)
-        picked = table[chosen]
-        body = np.isfinite(picked[:, 4])
-        out[:, col.X : col.Y + 1] = position + EMPTY_SLOT_DISTANCE
-        out[:, col.VX :] = 0.0
-        out[:, col.RADIUS] = self.params.r_p
-        out[:used, col.X : col.VY + 1] = picked[:, 0:4]
-        out[:used, col.BODY_GIVEN] = body
-        out[:used, col.BODY_HEADING] = np.where(body, picked[:, 4], 0.0)
-        out[:used, col.RADIUS] = np.fmax(picked[:, 5], self.params.r_p)
-        out[:used, col.USED] = 1.0
-        out[:, col.COMFORT_SCALE] = 1.0
+        out[:] = self._empty_slot
+        out[:used, _OWN] = rows[:, _OWN]
+        out[used:, _POSITION] = position + EMPTY_SLOT_DISTANCE
         if comfort_scale is not None:
             for row, index in enumerate(chosen.tolist()):
                 out[row, col.COMFORT_SCALE] = comfort_scale(people[index].id)
-        for slot in np.flatnonzero(picked[:, 6] > 0.5):
+        for slot in rows[:, _ENGAGED].nonzero()[0].tolist():
             person = people[chosen[slot]]
             offset, factor = engaged_stop_terms(person, position, self.params, self.stop_model)
-            out[slot, col.ENGAGED] = 1.0
             out[slot, col.STOP_OFFSET] = offset
             out[slot, col.STOP_FACTOR] = factor
             out[slot, col.HOLDING] = float(person.id in holding)
@@ -179,10 +223,12 @@ def pack_groups(
     the groups written, in slot order. A group that holds the engaged person is kept out of too:
     the robot approaches it as a unit, stopping at the engaged member's personalized distance or
     at the group's o-space boundary, whichever it meets first."""
+    out[:] = 0.0
+    if not groups:
+        return []
     kept = list(groups)
     kept.sort(key=lambda g: math.hypot(g.centre[0] - position[0], g.centre[1] - position[1]))
     kept = kept[: len(out)]
-    out[:] = 0.0
     for row, group in enumerate(kept):
         out[row, GroupColumn.CX : GroupColumn.CY + 1] = group.centre
         out[row, GroupColumn.VX : GroupColumn.VY + 1] = group.velocity
@@ -195,6 +241,7 @@ __all__ = [
     "EMPTY_SLOT_DISTANCE",
     "PeopleSlots",
     "PersonColumn",
+    "TableColumn",
     "engaged_stop_terms",
     "pack_groups",
 ]
