@@ -81,8 +81,6 @@ MEASURED_TOLERANCE = 0.05
 #: Bisection steps when scaling the translational target down to pass the monitor.
 SCALE_STEPS = 6
 
-_new = object.__new__
-
 
 class FilterStatus(str, enum.Enum):
     """What the filter did this tick."""
@@ -538,7 +536,7 @@ class SafetyFilter:
         record.acceleration_cut = proposal.cut
         record.clock = clock
         record.tick_time = time.perf_counter() - clock.start
-        return _result(self._command(proposal.velocity), status, "", record)
+        return FilterResult(self._command(proposal.velocity), status, "", record)
 
     def _passes(self, proposal: Proposal, measured) -> bool:
         """The loaded tick's braking monitor accepts ``proposal``."""
@@ -577,7 +575,7 @@ class SafetyFilter:
         record.fallback = "emergency stop"
         record.tick_time = time.perf_counter() - start
         logger.warning("safety filter stop: %s", reason)
-        return _result(self._command(proposal.velocity), status, reason, record)
+        return FilterResult(self._command(proposal.velocity), status, reason, record)
 
     def _axes(self, values: tuple[float, float, float]) -> NDArray[np.float64]:
         vx, vy, wz = values
@@ -585,25 +583,9 @@ class SafetyFilter:
 
     def _command(self, velocity: NDArray[np.float64]) -> Command:
         values = velocity.tolist()
-        vx, vy, wz = (values[0], 0.0, values[1]) if self.profile.nu == 2 else values
-        total = vx + vy + wz
-        # not floats (one array's tolist: all of one type) or not finite: the constructor
-        # converts or raises, naming the axis
-        if type(vx) is not float or total - total != 0.0:
-            return Command(vx, vy, wz)
-        command = _new(Command)  # finite floats: what the constructor would keep, without it
-        command.__dict__.update(vx=vx, vy=vy, wz=wz)
-        return command
-
-
-def _result(
-    command: Command, status: FilterStatus, reason: str, record: TickRecord
-) -> FilterResult:
-    """``FilterResult(command, status, reason, record)`` without the frozen dataclass's slow
-    ``__init__`` (the fields are set as it sets them)."""
-    result = _new(FilterResult)
-    result.__dict__.update(command=command, status=status, reason=reason, _record=record)
-    return result
+        if self.profile.nu == 2:
+            return Command(values[0], 0.0, values[1])
+        return Command(*values)
 
 
 def _command_boxes(lower, upper, allow_reverse: bool) -> dict[bool, tuple[NDArray, NDArray]]:
