@@ -399,9 +399,9 @@ class SafetyFilter:
             return self._emergency(FilterStatus.STOP, reason, start, record)
         # solve, or fall back to the emergency stop
         result = self._solve(problem)
-        clock.mark("solve")
         record.solve_time, record.result = result.solve_time, result
         failure = self._failure(problem, result)
+        clock.mark("solve")  # the solver and the check of its answer
         if failure:
             self.last_solution = None
             return self._emergency(FilterStatus.STOP, failure, start, record)
