@@ -2,20 +2,30 @@
 the start of issue 12), kept as the reference of tests/test_groups.py's equivalence test: every
 pair of people sorted by id, tested as a pair and searched over components, with no candidate
 test in front. Its results must equal :func:`safety_filter.groups.find_groups`'s exactly (members,
-centres, radii, velocities: the same floating-point numbers)."""
+centres, radii, velocities: the same floating-point numbers). The geometry helpers and the graph
+search over components (``_on_segment``, ``_segment_distance``, ``_partition``) did not change
+and are the package's own."""
 
 from __future__ import annotations
 
 import itertools
 import math
 import statistics
-from collections import deque
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from safety_filter.groups import DEFAULT_RULES, Group, GroupKind, GroupRules, _id_key
+from safety_filter.groups import (
+    DEFAULT_RULES,
+    Group,
+    GroupKind,
+    GroupRules,
+    _id_key,
+    _on_segment,
+    _partition,
+    _segment_distance,
+)
 from safety_filter.types import Person
 
 _Points = NDArray[np.complex128]
@@ -226,75 +236,3 @@ def _near_pairs(z: _Points, limit: float) -> tuple[_Index, _Index]:
     i, j = np.nonzero(np.abs(z[:, None] - z[None, :]) <= limit)
     upper = i < j
     return i[upper], j[upper]
-
-
-def _on_segment(point: _Points, end: _Points, r: float) -> NDArray[np.bool_]:
-    """Whether each ``point`` lies within ``r`` [m] of the segment from 0 to ``end``."""
-    t = np.clip((point * end.conj()).real / np.maximum(np.abs(end) ** 2, 1e-24), 0.0, 1.0)
-    return np.abs(point - t * end) < r
-
-
-def _segment_distance(point: complex, end: complex) -> float:
-    """Distance [m] from ``point`` to the segment from 0 to ``end``."""
-    length2 = end.real * end.real + end.imag * end.imag
-    t = max(0.0, min(1.0, (point * end.conjugate()).real / length2)) if length2 > 0.0 else 0.0
-    return abs(point - t * end)
-
-
-# --- the graph search (docs/groups.md section 4) -----------------------------------------------
-
-
-def _components(edges: list[tuple[int, int]], nodes: Iterable[int]) -> list[list[int]]:
-    """Connected components (of two or more nodes) of the graph ``edges`` restricted to
-    ``nodes``, each in increasing order, listed by their smallest node (union-find)."""
-    parent = {node: node for node in nodes}
-
-    def root(node: int) -> int:
-        while parent[node] != node:
-            parent[node] = parent[parent[node]]
-            node = parent[node]
-        return node
-
-    for i, j in edges:
-        if i in parent and j in parent:
-            a, b = root(i), root(j)
-            if a != b:
-                parent[max(a, b)] = min(a, b)
-    parts: dict[int, list[int]] = {}
-    for node in sorted(parent):
-        parts.setdefault(root(node), []).append(node)
-    return [part for part in parts.values() if len(part) >= 2]
-
-
-def _partition(n: int, i: _Index, j: _Index, check: _Check) -> list[_Found]:
-    """Groups among ``n`` nodes from the pair graph with edges ``(i[k], j[k])``: each connected
-    component that passes ``check``; one that fails drops its highest-scoring member (the first
-    on a tie) until it passes or splits, and the dropped members are searched again among
-    themselves. Every set searched is smaller than the one it came from, so this ends."""
-    edges = list(zip(i.tolist(), j.tolist(), strict=True))
-    accepted: list[_Found] = []
-    pending = deque(_components(edges, range(n)))
-    while pending:
-        component = pending.popleft()
-        members = list(component)
-        worst: list[int] = []  # dropped for their score
-        loose: list[int] = []  # left without a link after a drop
-        while True:
-            passes, score, centre, radius = check(members)
-            if passes:
-                accepted.append((members, centre, radius))
-                break
-            worst.append(members.pop(score.index(max(score))))
-            parts = _components(edges, members)
-            if len(parts) == 1 and len(parts[0]) == len(members):
-                continue
-            pending.extend(parts)
-            kept = {node for part in parts for node in part}
-            loose += [node for node in members if node not in kept]
-            break
-        # At most len(component) - 1 members are dropped for their score.
-        again = worst + loose if len(worst) + len(loose) < len(component) else worst
-        if len(again) >= 2:
-            pending.extend(_components(edges, again))
-    accepted.sort(key=lambda item: item[0][0])
-    return accepted
