@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +32,6 @@ _Points = NDArray[np.complex128]
 _Index = NDArray[np.intp]
 _Found = tuple[list[int], complex, float]
 _Checked = tuple[bool, list[float], complex, float]
-_Check = Callable[[list[int]], _Checked]
 
 
 def find_groups(people: Sequence[Person], rules: GroupRules = DEFAULT_RULES) -> list[Group]:
