@@ -30,15 +30,15 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Hashable, Iterable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .arithmetic import NUMPY, Arithmetic
-from .exceptions import ConfigError
 from .proxemics.personalization import STOP_CLEARANCE
+from .rules import check_ranges
 
 #: Margin to the stop target [m] within which a still robot counts as arrived.
 ARRIVAL_TOLERANCE = 0.02
@@ -163,19 +163,7 @@ class EquilibriumRules:
             "back_off_distance": (0.0, 2.0),
             "standing_speed": (0.0, 2.0),
         }
-        for item in fields(self):
-            value = getattr(self, item.name)
-            low, high = bounds[item.name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"EquilibriumRules.{item.name}: expected a number, got {value!r}")
-            if not (math.isfinite(value) and low <= value <= high):
-                raise ConfigError(
-                    f"EquilibriumRules.{item.name}: expected a value in [{low:g}, {high:g}], "
-                    f"got {value}"
-                )
-        for name in ("deadband", "back_off_gain"):
-            if getattr(self, name) <= 0.0:
-                raise ConfigError(f"EquilibriumRules.{name}: must be > 0")
+        check_ranges(self, bounds, positive=("deadband", "back_off_gain"))
 
 
 class Phase(str, enum.Enum):

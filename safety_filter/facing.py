@@ -29,14 +29,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .arrival import STILL_SPEED
-from .exceptions import ConfigError
 from .groups import Group
+from .rules import check_ranges
 
 #: A reported centre farther than this [m] from the remembered one is a different group: the
 #: smoothing starts again from it.
@@ -83,18 +83,7 @@ class FacingRules:
             "smoothing": (0.0, 5.0),
             "boundary": (0.0, 3.0),
         }
-        for item in fields(self):
-            value = getattr(self, item.name)
-            low, high = bounds[item.name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"FacingRules.{item.name}: expected a number, got {value!r}")
-            if not (math.isfinite(value) and low <= value <= high):
-                raise ConfigError(
-                    f"FacingRules.{item.name}: expected a value in [{low:g}, {high:g}], got {value}"
-                )
-        for name in ("max_yaw_rate", "gain", "deadband"):
-            if getattr(self, name) <= 0.0:
-                raise ConfigError(f"FacingRules.{name}: must be > 0")
+        check_ranges(self, bounds, positive=("max_yaw_rate", "gain", "deadband"))
 
 
 class Facing:
