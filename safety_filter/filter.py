@@ -36,7 +36,6 @@ import enum
 import functools
 import gc
 import logging
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -62,7 +61,7 @@ from .monitor import BrakingMonitor
 from .people import PeopleSlots, PersonColumn, TableColumn, pack_groups
 from .proxemics.params import ProxemicParams
 from .qp import QPBuilder, TickData
-from .qp_problem import QPProblem
+from .qp_problem import QPProblem, all_finite
 from .smoothing import CommandSmoother, Proposal
 from .solvers import SolveResult, SolveStatus, make_backend
 from .tracks import TrackHold, moved
@@ -658,16 +657,8 @@ class _Excess:
 
 
 def _non_finite(problem: QPProblem) -> str:
-    """The names of the QP's arrays holding NaN or inf ("" when all are finite).
-
-    Fast path: a sum of squares (a dot product: cheaper than a numpy reduction) is finite only
-    when every term is; when it is not (or overflows, far above these entries: |G| and |q| are
-    O(1e3), |h| <= FILLER), the arrays are tested one by one."""
-    q, G, h = problem.q, problem.G.reshape(-1), problem.h
-    if math.isfinite(q.dot(q) + G.dot(G) + h.dot(h)):
-        return ""
-    names = [name for name in ("q", "G", "h") if not np.isfinite(getattr(problem, name)).all()]
-    return ", ".join(names)
+    """The names of the QP's arrays holding NaN or inf ("" when all are finite)."""
+    return ", ".join(name for name in ("q", "G", "h") if not all_finite(getattr(problem, name)))
 
 
 __all__ = ["FilterResult", "FilterStatus", "SafetyFilter"]

@@ -10,6 +10,7 @@ of people considered, so successive ticks differ only in values (warm starts are
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,14 @@ from numpy.typing import NDArray
 #: A right-hand side h or upper bound ub at or above this bounds nothing (the filter's filler
 #: rows and open slack bounds); backends that know infinity may treat it as infinite.
 NO_BOUND: float = 1e6
+
+
+def all_finite(array: NDArray[np.float64]) -> bool:
+    """Every entry of ``array`` is finite. Fast path: a sum of squares (a dot product, cheaper
+    than a numpy reduction) is finite only when every entry is; when it is not (a NaN or an
+    infinity, or an overflow of finite entries) the entries are tested one by one."""
+    flat = array.reshape(-1)
+    return math.isfinite(flat.dot(flat)) or bool(np.isfinite(flat).all())
 
 
 @dataclass

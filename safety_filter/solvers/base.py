@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..qp_problem import QPProblem
+from ..qp_problem import QPProblem, all_finite
 
 
 class SolveStatus(str, enum.Enum):
@@ -99,9 +98,7 @@ class Backend:
             x = np.asarray(x, dtype=float)
             if x.ndim != 1:
                 x = x.reshape(-1)
-            # a sum of squares is finite only when every term is (when it is not, or overflows,
-            # the entries are tested); a dot product is cheaper than a numpy reduction
-            if not (math.isfinite(x.dot(x)) or np.isfinite(x).all()):
+            if not all_finite(x):
                 x, status = None, SolveStatus.FAILED
         if status is not SolveStatus.SOLVED:
             x = None if status is not SolveStatus.INACCURATE else x
