@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from .arithmetic import NUMPY, Arithmetic
 from .proxemics.personalization import STOP_CLEARANCE
-from .rules import check_ranges
+from .rules import TickClock, check_ranges
 
 #: Margin to the stop target [m] within which a still robot counts as arrived.
 ARRIVAL_TOLERANCE = 0.02
@@ -206,14 +206,13 @@ class Equilibrium:
         self.rules = rules
         self.nu = nu
         self.reverse = min(rules.back_off_speed, max(-float(min_vx), 0.0))
-        self.dt = float(dt)
         self.tracks: dict[Hashable, _Track] = {}
-        self._time: float | None = None
+        self._clock = TickClock(dt)
 
     def reset(self) -> None:
         """Forget every engaged person."""
         self.tracks.clear()
-        self._time = None
+        self._clock.reset()
 
     # --- what the tick reads ------------------------------------------------------------------
     @property
@@ -287,11 +286,7 @@ class Equilibrium:
         """After a tick at time ``t`` [s] (None: one control period after the last), robot
         ``state`` (x, y, yaw) and translational ``speed`` [m/s]: smooth each engaged person's
         track and move their phase on."""
-        if t is not None:
-            now = float(t)
-        else:  # untimed ticks: counted from 0
-            now = 0.0 if self._time is None else self._time + self.dt
-        self._time = now
+        now = self._clock.advance(t)
         if not engaged:  # nobody engaged and considered: nothing to remember
             self.tracks.clear()
             return

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from .arrival import STILL_SPEED
 from .groups import Group
-from .rules import check_ranges
+from .rules import TickClock, check_ranges
 
 #: A reported centre farther than this [m] from the remembered one is a different group: the
 #: smoothing starts again from it.
@@ -99,7 +99,7 @@ class Facing:
         self.rules = rules
         self.nu = nu
         self.reach = float(reach)
-        self.dt = float(dt)
+        self._clock = TickClock(dt)
         self.reset()
 
     def reset(self) -> None:
@@ -108,7 +108,7 @@ class Facing:
         self.radius = 0.0  # its smoothed o-space radius [m]
         self.ready = False  # at rest at the group's boundary: the rule sets the command
         self.turning = False  # turning towards the centre
-        self._time: float | None = None
+        self._clock.reset()
 
     def error(self, state: NDArray) -> float:
         """Heading error [rad] in (-pi, pi] from the robot ``state`` (x, y, yaw) to the centre."""
@@ -150,8 +150,9 @@ class Facing:
         ``state`` (x, y, yaw), translational ``speed`` [m/s] and the tick's ``groups``: smooth
         the nearest engaged conversation's centre, decide whether the rule applies and whether
         the robot turns."""
-        now = float(t) if t is not None else 0.0 if self._time is None else self._time + self.dt
-        step, self._time = (0.0 if self._time is None else max(now - self._time, 0.0)), now
+        previous = self._clock.last
+        now = self._clock.advance(t)
+        step = 0.0 if previous is None else max(now - previous, 0.0)
         x, y = float(state[0]), float(state[1])
         engaged = [g for g in groups if g.engaged and g.kind == "conversation"]
         if engaged:

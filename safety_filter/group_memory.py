@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from .groups import Group
+from .rules import TickClock
 
 #: A group's identity: (kind, member ids).
 _Key = tuple[str, tuple[int | str, ...]]
@@ -38,21 +39,19 @@ class GroupMemory:
 
     def __init__(self, hold: float, dt: float) -> None:
         self.hold = float(hold)
-        self.dt = float(dt)
         self._seen: dict[_Key, tuple[float, Group]] = {}
-        self._time: float | None = None
+        self._clock = TickClock(dt)
 
     def reset(self) -> None:
         """Forget every group."""
         self._seen.clear()
-        self._time = None
+        self._clock.reset()
 
     def update(self, t: float | None, found: Sequence[Group]) -> list[Group]:
         """This tick's ``found`` groups at time ``t`` [s] (None: one period after the last
         tick), then the remembered ones not among them (in the order first reported), each as
         last reported; a walking group's centre moved on by its velocity since then."""
-        now = float(t) if t is not None else 0.0 if self._time is None else self._time + self.dt
-        self._time = now
+        now = self._clock.advance(t)
         for group in found:
             self._seen[(group.kind, group.members)] = (now, group)
         reported = {(group.kind, group.members) for group in found}

@@ -1,4 +1,6 @@
-"""The range check of a rules dataclass's settings (``EquilibriumRules``, ``FacingRules``)."""
+"""What the stateful rules share: the range check of their settings (``EquilibriumRules``,
+``FacingRules``) and their clock (:class:`TickClock`: the equilibrium and facing rules and the
+group memory)."""
 
 from __future__ import annotations
 
@@ -30,4 +32,26 @@ def check_ranges(
             raise ConfigError(f"{kind}.{name}: must be > 0")
 
 
-__all__ = ["check_ranges"]
+class TickClock:
+    """The time [s] of each tick a rule sees: the tick's own time ``t``, or for a tick without
+    one a control period ``dt`` [s] after the last (the first at 0); never the wall clock."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = float(dt)
+        self.last: float | None = None  # the last tick's time (None: no tick yet)
+
+    def reset(self) -> None:
+        """No tick yet."""
+        self.last = None
+
+    def advance(self, t: float | None) -> float:
+        """The time of this tick: ``t``, or one period after the last."""
+        if t is not None:
+            now = float(t)
+        else:
+            now = 0.0 if self.last is None else self.last + self.dt
+        self.last = now
+        return now
+
+
+__all__ = ["TickClock", "check_ranges"]
