@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from functools import lru_cache
+from typing import cast
 
 import casadi as ca
 import numpy as np
@@ -520,8 +521,10 @@ class TickModel:
         groups: int = 0,
         attention: AttentionRules | None = None,
     ) -> None:
+        # (the cast: mypy 2.x does not see a tuple of classes as Hashable for lru_cache)
+        key = cast(Hashable, tuple(parts))
         function, self.slices, self.hard_rows, self.pattern = model_function(
-            profile, params, tuple(blocks), float(dt), people, tuple(parts), groups, attention
+            profile, params, tuple(blocks), float(dt), people, key, groups, attention
         )
         self.function = native(function, native_mode)
         self.layout = Layout(blocks=tuple(blocks), nu=profile.nu, people=people)

@@ -219,8 +219,9 @@ def synthesise_crowd(
                     np.hypot(*(crowd.goal[i] - crowd.position[i])) <= crowd.params.goal_tolerance
                 )
                 if started and not arrived:
+                    (x, y), (vx, vy) = crowd.position[i].tolist(), crowd.velocity[i].tolist()
                     samples.setdefault(agent.id, []).append(
-                        (t, *crowd.position[i], *crowd.velocity[i], crowd.heading[i])
+                        (t, x, y, vx, vy, float(crowd.heading[i]))
                     )
         crowd.advance(t, dt, None)
     tracks = []
