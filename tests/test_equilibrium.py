@@ -22,7 +22,7 @@ from safety_filter.arrival import (
 )
 from safety_filter.exceptions import ConfigError
 from safety_filter.sim import ROBOTS, PerceptionSettings, run_scenario
-from safety_filter.sim.interaction import TOLERANCE, interaction
+from safety_filter.sim.interaction import TOLERANCE, blocked_fraction, interaction
 from safety_filter.sim.perception import default_latency
 from safety_filter.sim.scenarios import STEP_NOISE, make_filter
 
@@ -273,6 +273,17 @@ def test_step_back_with_velocity_noise_follows_without_oscillating(robot):
     assert found.settled_distance is not None
     assert found.final_distance <= found.settled_distance + TOLERANCE
     assert found.final_distance >= found.comfortable - TOLERANCE
+
+
+def test_velocity_noise_alone_forbids_approaching_a_standing_person_near_the_target():
+    """Why the follow is slow with velocity noise (docs/filter.md section 11): 0.10 m short of
+    the comfortable distance of a person standing still, exact velocities never block an
+    approach, while 0.15 m/s of white velocity noise blocks it on a share of the ticks (Eq. 1
+    reads the noise as walking), more than 0.05 m/s does."""
+    assert blocked_fraction("scout_mini", 0.0, 0.10, ticks=60) == 0.0
+    calm = blocked_fraction("scout_mini", 0.05, 0.10, ticks=300)
+    noisy = blocked_fraction("scout_mini", 0.15, 0.10, ticks=300)
+    assert noisy > 0.1 and noisy > calm + 0.05
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -149,6 +149,37 @@ def interaction(log: RunLog, *, tolerance: float = TOLERANCE, rest: float = 1.0)
     )
 
 
+def blocked_fraction(
+    robot: str, velocity_noise: float, gap: float, *, ticks: int = 2000, seed: int = 0
+) -> float:
+    """How often tracker velocity noise alone forbids any approach to a standing person.
+
+    The robot (``robot``'s paper settings) rests ``gap`` [m] beyond the comfortable distance of
+    an engaged person who stands straight ahead facing it; their tracked position is exact,
+    their tracked velocity white noise of ``velocity_noise`` [m/s] per axis (seeded). Returns
+    the fraction of ``ticks`` (after 1 s in which the equilibrium rule learns that they stand)
+    in which the braking rows allow no approach at all (braking bound 0): Eq. 1 reads the
+    noise as the person walking, so their safety distance grows with the perceived speed.
+    """
+    from .. import Command, RobotState
+    from .scenarios import make_filter
+
+    safety_filter = make_filter(robot)
+    dt = safety_filter.config.dt
+    standing = Person(1, (1.0, 0.0), heading=math.pi, engaged=True)
+    distance = comfortable(standing, safety_filter.params) + gap
+    rng = np.random.default_rng(seed)
+    state = RobotState((0.0, 0.0), 0.0, (0.0, 0.0), 0.0)
+    warmup = round(1.0 / dt)
+    blocked = 0
+    for tick, velocity in enumerate(rng.normal(0.0, velocity_noise, (warmup + ticks, 2))):
+        seen = Person(1, (distance, 0.0), (velocity[0], velocity[1]), math.pi, engaged=True)
+        result = safety_filter.step(Command.zero(), state, [seen], t=tick * dt)
+        (record,) = result.diagnostics["people"]
+        blocked += tick >= warmup and record["braking_bound"] <= 0.0
+    return blocked / ticks
+
+
 def _run(name: str, robot: str, seed: int, noise: tuple[float, float], duration: float):
     from .perception import PerceptionSettings, default_latency
     from .scenarios import make_filter, run_scenario
@@ -180,7 +211,23 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--position-noise", type=float, default=STEP_NOISE[0])
     parser.add_argument("--velocity-noise", type=float, default=STEP_NOISE[1])
     parser.add_argument("--duration", type=float, default=40.0)
+    parser.add_argument(
+        "--blocked",
+        nargs="+",
+        type=float,
+        metavar="V",
+        help="instead of the scenarios: for each velocity noise V [m/s], how often it alone "
+        "forbids any approach to a standing person 0.05, 0.10 and 0.20 m beyond their "
+        "comfortable distance (blocked_fraction)",
+    )
     args = parser.parse_args(argv)
+    if args.blocked:
+        print("robot | velocity noise m/s | no approach allowed at +0.05 m | +0.10 m | +0.20 m")
+        for robot in args.robots:
+            for noise in args.blocked:
+                shares = [blocked_fraction(robot, noise, gap) for gap in (0.05, 0.10, 0.20)]
+                print(" | ".join([robot, f"{noise:.2f}", *[f"{share:.1%}" for share in shares]]))
+        return
     noise = (args.position_noise, args.velocity_noise)
     print(
         "robot | scenario | seed | comfortable m | arrival s | at m | step s | restore s | "
@@ -220,4 +267,4 @@ if __name__ == "__main__":
     main()
 
 
-__all__ = ["TOLERANCE", "Interaction", "comfortable", "interaction", "main"]
+__all__ = ["TOLERANCE", "Interaction", "blocked_fraction", "comfortable", "interaction", "main"]
