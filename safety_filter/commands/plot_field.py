@@ -7,10 +7,13 @@ import math
 from pathlib import Path
 
 from ..exceptions import ConfigError
+from ..validation import MAX_PERSON_SPEED
 from . import _args
 
 #: Image formats of ``--out`` (matplotlib writes them by suffix).
 IMAGE_SUFFIXES = (".png", ".svg", ".pdf")
+#: Largest half-width of the picture [m]: the field is at its far value a few metres out.
+MAX_EXTENT = 100.0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -20,7 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Contours of the Gaussian speed-limit field (paper Eq. 3-5) with the zones.",
     )
     parser.add_argument(
-        "--speed", type=_args.non_negative, default=1.0, help="person's speed [m/s] (default 1)"
+        "--speed",
+        type=_args.in_range(0.0, MAX_PERSON_SPEED),
+        default=1.0,
+        help=f"person's speed [m/s], at most {MAX_PERSON_SPEED:g} (default 1)",
     )
     parser.add_argument(
         "--heading", type=_args.finite, default=0.0, help="walking direction [deg] (default 0)"
@@ -32,7 +38,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="scout_mini (default), go1, or a robot profile file *.toml (its robot_size)",
     )
     parser.add_argument(
-        "--extent", type=_args.positive, default=5.0, help="half-width of the picture [m]"
+        "--extent",
+        type=_args.in_range(0.0, MAX_EXTENT, low_open=True),
+        default=5.0,
+        help=f"half-width of the picture [m], in (0, {MAX_EXTENT:g}] (default 5)",
     )
     parser.add_argument(
         "--out",
