@@ -54,7 +54,7 @@ from .summary import summarise_ticks
 
 #: The stages of the tick in the order the filter runs them: the order of the stage columns
 #: (other stage names the filter reports follow, in the order first seen).
-STAGES = ("validate", "people", "model", "build", "solve", "shape", "monitor")
+STAGES = ("validate", "people", "groups", "model", "build", "solve", "shape", "monitor")
 
 #: Columns of the suite's ticks.csv, one row per timed ``step``.
 TICK_FIELDS = (

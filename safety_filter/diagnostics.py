@@ -27,7 +27,7 @@ from .types import Person
 _perf_counter = time.perf_counter
 
 #: The stages of a tick, in order (:attr:`Diagnostics.stages`).
-STAGES = ("validate", "people", "model", "build", "solve", "shape", "monitor")
+STAGES = ("validate", "people", "groups", "model", "build", "solve", "shape", "monitor")
 
 
 class PersonDiagnostics(TypedDict):

@@ -345,9 +345,10 @@ class SafetyFilter:
             self.slots.pack(
                 persons, people, chosen, rows, state[:2], arrival.raised, scale, arrival.at_rest
             )
+            clock.mark("people")
             if self.config.groups is not None:
                 record.groups = self._groups(people, chosen, rows, state)
-            clock.mark("people")
+                clock.mark("groups")
             # model: the proxemic model along the plan, and every part's rows
             command, accel = self.smoother.velocity, self.smoother.acceleration
             motion = motion_limits(profile, robot.yaw, command, accel, measured, reference)
