@@ -518,26 +518,28 @@ def _segment_distance(point: complex, end: complex) -> float:
 # --- the graph search (docs/groups.md section 4) -----------------------------------------------
 
 
-def _components(edges: list[tuple[int, int]], nodes: Iterable[int]) -> list[list[int]]:
-    """Connected components (of two or more nodes) of the graph ``edges`` restricted to
-    ``nodes``, each in increasing order, listed by their smallest node (union-find)."""
-    parent = {node: node for node in nodes}
-
-    def root(node: int) -> int:
-        while parent[node] != node:
-            parent[node] = parent[parent[node]]
-            node = parent[node]
-        return node
-
-    for i, j in edges:
-        if i in parent and j in parent:
-            a, b = root(i), root(j)
-            if a != b:
-                parent[max(a, b)] = min(a, b)
-    parts: dict[int, list[int]] = {}
-    for node in sorted(parent):
-        parts.setdefault(root(node), []).append(node)
-    return [part for part in parts.values() if len(part) >= 2]
+def _components(neighbours: Sequence[list[int]], nodes: Iterable[int]) -> list[list[int]]:
+    """Connected components (of two or more nodes) of the graph with adjacency lists
+    ``neighbours`` restricted to ``nodes``, each in increasing order, listed by their smallest
+    node (a depth-first search from each node in increasing order)."""
+    inside = set(nodes)
+    seen: set[int] = set()
+    parts = []
+    for start in sorted(inside):
+        if start in seen:
+            continue
+        seen.add(start)
+        part, stack = [start], [start]
+        while stack:
+            for other in neighbours[stack.pop()]:
+                if other in inside and other not in seen:
+                    seen.add(other)
+                    part.append(other)
+                    stack.append(other)
+        if len(part) >= 2:
+            part.sort()
+            parts.append(part)
+    return parts
 
 
 def _partition(n: int, i: _Index, j: _Index, check: _Check) -> list[_Found]:
@@ -545,9 +547,12 @@ def _partition(n: int, i: _Index, j: _Index, check: _Check) -> list[_Found]:
     component that passes ``check``; one that fails drops its highest-scoring member (the first
     on a tie) until it passes or splits, and the dropped members are searched again among
     themselves. Every set searched is smaller than the one it came from, so this ends."""
-    edges = list(zip(i.tolist(), j.tolist(), strict=True))
+    neighbours: list[list[int]] = [[] for _ in range(n)]
+    for a, b in zip(i.tolist(), j.tolist(), strict=True):
+        neighbours[a].append(b)
+        neighbours[b].append(a)
     accepted: list[_Found] = []
-    pending = deque(_components(edges, range(n)))
+    pending = deque(_components(neighbours, range(n)))
     while pending:
         component = pending.popleft()
         members = list(component)
@@ -559,7 +564,7 @@ def _partition(n: int, i: _Index, j: _Index, check: _Check) -> list[_Found]:
                 accepted.append((members, centre, radius))
                 break
             worst.append(members.pop(score.index(max(score))))
-            parts = _components(edges, members)
+            parts = _components(neighbours, members)
             if len(parts) == 1 and len(parts[0]) == len(members):
                 continue
             pending.extend(parts)
@@ -569,7 +574,7 @@ def _partition(n: int, i: _Index, j: _Index, check: _Check) -> list[_Found]:
         # At most len(component) - 1 members are dropped for their score.
         again = worst + loose if len(worst) + len(loose) < len(component) else worst
         if len(again) >= 2:
-            pending.extend(_components(edges, again))
+            pending.extend(_components(neighbours, again))
     accepted.sort(key=lambda item: item[0][0])
     return accepted
 
