@@ -226,14 +226,10 @@ def pack_groups(
     out[:] = 0.0
     if not groups:
         return []
-    kept = list(groups)
-    kept.sort(key=lambda g: math.hypot(g.centre[0] - position[0], g.centre[1] - position[1]))
-    kept = kept[: len(out)]
-    for row, group in enumerate(kept):
-        out[row, GroupColumn.CX : GroupColumn.CY + 1] = group.centre
-        out[row, GroupColumn.VX : GroupColumn.VY + 1] = group.velocity
-        out[row, GroupColumn.RADIUS] = group.radius
-        out[row, GroupColumn.USED] = 1.0
+    x, y = float(position[0]), float(position[1])
+    kept = sorted(groups, key=lambda g: math.hypot(g.centre[0] - x, g.centre[1] - y))[: len(out)]
+    # one assignment of every row, in GroupColumn order (CX, CY, VX, VY, RADIUS, USED)
+    out[: len(kept)] = [(*g.centre, *g.velocity, g.radius, 1.0) for g in kept]
     return kept
 
 
