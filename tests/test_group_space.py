@@ -105,3 +105,25 @@ def test_tracker_noise_does_not_let_a_slow_approach_creep_into_the_o_space(robot
     result = _noisy_approach(robot, config, seed=0)
     assert _deepest_entry(result.log, robot) >= -0.10
     assert result.metrics.min_separation > 0.0
+
+
+def test_pack_groups_writes_the_nearest_groups_by_column():
+    """pack_groups keeps the nearest len(out) groups, nearest first, each row in GroupColumn
+    order, and zeroes the slots it does not use."""
+    from safety_filter.groups import Group
+    from safety_filter.people import GroupColumn, pack_groups
+
+    far = Group("walking", (1, 2), (9.0, 0.0), 0.4, (0.5, -0.25))
+    near = Group("conversation", (3, 4, 5), (2.0, 1.0), 0.6)
+    middle = Group("walking", (6, 7), (0.0, -5.0), 0.3, (0.0, 1.0))
+    out = np.full((2, len(GroupColumn)), 7.0)
+    kept = pack_groups(out, [far, near, middle], np.array([1.0, 1.0]))
+    assert kept == [near, middle]
+    col = GroupColumn
+    for row, group in zip(out, kept, strict=True):
+        assert (row[col.CX], row[col.CY]) == group.centre
+        assert (row[col.VX], row[col.VY]) == group.velocity
+        assert row[col.RADIUS] == group.radius and row[col.USED] == 1.0
+    wide = np.full((4, len(GroupColumn)), 7.0)
+    pack_groups(wide, [far], np.zeros(2))
+    assert (wide[1:] == 0.0).all() and wide[0, col.USED] == 1.0
