@@ -172,11 +172,13 @@ def blocked_fraction(
     state = RobotState((0.0, 0.0), 0.0, (0.0, 0.0), 0.0)
     warmup = round(1.0 / dt)
     blocked = 0
-    for tick, velocity in enumerate(rng.normal(0.0, velocity_noise, (warmup + ticks, 2))):
-        seen = Person(1, (distance, 0.0), (velocity[0], velocity[1]), math.pi, engaged=True)
+    noise = rng.normal(0.0, velocity_noise, (warmup + ticks, 2)).tolist()
+    for tick, velocity in enumerate(noise):
+        seen = Person(1, (distance, 0.0), tuple(velocity), math.pi, engaged=True)
         result = safety_filter.step(Command.zero(), state, [seen], t=tick * dt)
         (record,) = result.diagnostics["people"]
-        blocked += tick >= warmup and record["braking_bound"] <= 0.0
+        if tick >= warmup and record["braking_bound"] <= 0.0:
+            blocked += 1
     return blocked / ticks
 
 
