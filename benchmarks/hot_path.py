@@ -20,6 +20,8 @@ sees the closed loop's states:
 - ``tick_problem``: :func:`safety_filter.validation.tick_problem` on each tick's arguments;
 - ``TrackHold.update``: the tick's people and time, with the configured hold time, and with the
   hold off (0 s);
+- ``detect_groups``: :func:`safety_filter.groups.detect_groups` on the arrays, people and
+  reachable set the filter gave it each tick (``--max-people`` sets K, the people it sees);
 - ``propose`` / ``propose_stop`` / ``commit``: the filter's sequence of smoother calls (every
   proposal, including the braking monitor's scaled ones, and the commits) on a fresh
   :class:`~safety_filter.smoothing.CommandSmoother`;
@@ -68,6 +70,7 @@ ORDER = [
     "tick_problem",
     "TrackHold.update",
     "  ... hold off",
+    "detect_groups",
     "propose",
     "propose_stop",
     "commit",
@@ -98,6 +101,7 @@ def implementation(package: str) -> SimpleNamespace:
         CommandSmoother=load("smoothing").CommandSmoother,
         Proposal=load("smoothing").Proposal,
         TrackHold=load("tracks").TrackHold,
+        detect_groups=load("groups").detect_groups,
         tick_problem=load("validation").tick_problem,
     )
 
@@ -144,6 +148,7 @@ def record(impl, config, people: int, ticks: int) -> dict[str, Any]:
     filt = impl.SafetyFilter(config)
     tick_args: list[tuple] = []
     track_args: list[tuple] = []
+    group_args: list[tuple] = []
     ops: list[tuple] = []
     made: dict[int, int] = {}  # id(proposal) -> its index among the proposals
     proposals: list = []  # kept alive: ids stay unique
@@ -158,6 +163,14 @@ def record(impl, config, people: int, ticks: int) -> dict[str, Any]:
     def recording_update(people_, t, near=(0.0, 0.0), limit=None):
         track_args.append((list(people_), t, near, limit))
         return update(people_, t, near, limit)
+
+    detect_groups = impl.filter_module.detect_groups
+
+    def recording_detect_groups(z, w, heading, person, rules, among=None):
+        people_ = [person(k) for k in range(len(z))]
+        copy = None if among is None else among.copy()
+        group_args.append((z.copy(), w.copy(), heading.copy(), people_, rules, copy))
+        return detect_groups(z, w, heading, person, rules, among)
 
     def made_here(proposal):
         made[id(proposal)] = len(proposals)
@@ -194,11 +207,19 @@ def record(impl, config, people: int, ticks: int) -> dict[str, Any]:
     smoother.propose_stop, smoother.commit = recording_stop, recording_commit
     filt.tracks.update = recording_update
     impl.filter_module.tick_problem = recording_tick_problem
+    impl.filter_module.detect_groups = recording_detect_groups
     try:
         commands = [command for _, _, command in closed_loop(impl, filt, people, ticks)]
     finally:
         impl.filter_module.tick_problem = tick_problem
-    return {"tick_args": tick_args, "track_args": track_args, "ops": ops, "commands": commands}
+        impl.filter_module.detect_groups = detect_groups
+    return {
+        "tick_args": tick_args,
+        "track_args": track_args,
+        "group_args": group_args,
+        "ops": ops,
+        "commands": commands,
+    }
 
 
 # --- timing --------------------------------------------------------------------------------
@@ -249,6 +270,13 @@ def replay(impl, rec: dict[str, Any], config, calls: int, timings: Timings) -> N
                     timed(name, tracks.update, people, t, near, limit)
                     done += 1
                 keep.clear()
+        done = 0
+        while rec["group_args"] and done < calls:
+            for z, w, heading, people, rules, among in rec["group_args"]:
+                lookup = people.__getitem__
+                timed("detect_groups", impl.detect_groups, z, w, heading, lookup, rules, among)
+                done += 1
+            keep.clear()
         done = 0
         bare = _BareRuckig(config.profile, config.dt)
         while done < calls:
@@ -367,7 +395,8 @@ def _cells(ns: list[int] | None, kept: list[int] | None) -> str:
 def run_case(impls, robot: str, people: int, args) -> None:
     results = []
     for impl in impls:
-        config = impl.FilterConfig(robot=robot, native=args.native)
+        settings = {} if args.max_people is None else {"max_people": args.max_people}
+        config = impl.FilterConfig(robot=robot, native=args.native, **settings)
         rec = record(impl, config, people, args.warmup + max(200, min(args.ticks, 2000)))
         results.append(
             (impl, config, rec, Timings(), {"collections": [0, 0, 0], "pause": 0.0, "net": []})
@@ -420,6 +449,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=int, default=100)
     parser.add_argument("--rounds", type=int, default=4, help="alternating rounds (baseline)")
     parser.add_argument("--native", default="auto", choices=["auto", "off", "require"])
+    parser.add_argument("--max-people", type=int, help="the filter's K (default: its own)")
     parser.add_argument("--baseline", type=Path, help="a checkout whose safety_filter to compare")
     parser.add_argument("--no-pin", action="store_true", help="leave the CPU affinity alone")
     args = parser.parse_args(argv)

@@ -308,7 +308,8 @@ def test_hot_path_benchmark_prints_every_function_for_both_implementations(capsy
     assert hot_path.main([*argv, "--baseline", str(ROOT)]) == 0
     out = capsys.readouterr().out
     rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith("  ")}
-    for name in ("tick_problem", "TrackHold.update", "propose", "commit", "SafetyFilter.step"):
+    functions = ("tick_problem", "TrackHold.update", "detect_groups", "propose", "commit")
+    for name in (*functions, "SafetyFilter.step"):
         cells = rows[name]
         assert float(cells[2]) > 0 and float(cells[3]) >= float(cells[2])  # median, p99
     assert out.count("same commands in the recorded closed loop: yes") == 2
