@@ -44,6 +44,7 @@ import numpy as np
 
 from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
 from safety_filter.config import load_toml
+from safety_filter.diagnostics import STAGES  # the order of the stage columns
 from safety_filter.solvers import available_solvers
 
 from . import machine
@@ -52,9 +53,6 @@ from .harness import CALL_FIELDS, Case, passes_needed
 from .problem_sets import TickInput, load_sets
 from .summary import summarise_ticks
 
-#: The stages of the tick in the order the filter runs them: the order of the stage columns
-#: (other stage names the filter reports follow, in the order first seen).
-STAGES = ("validate", "people", "groups", "model", "build", "solve", "shape", "monitor")
 
 #: Columns of the suite's ticks.csv, one row per timed ``step``.
 TICK_FIELDS = (
