@@ -7,7 +7,6 @@ import pytest
 
 from safety_filter.config import FilterConfig, RobotProfile
 from safety_filter.sim.people import Standing
-from safety_filter.types import RobotState
 from safety_filter.verify import (
     IsoSettings,
     SweepSettings,
@@ -16,7 +15,14 @@ from safety_filter.verify import (
     run_campaign,
 )
 from safety_filter.verify.cases import Case
-from safety_filter.verify.closed_loop import SteppingOut, evaluate_closed_loop, judge
+from safety_filter.types import Person, RobotState
+from safety_filter.verify.analytic import filter_budget
+from safety_filter.verify.closed_loop import (
+    SteppingOut,
+    evaluate_closed_loop,
+    judge,
+    stepping_out_reach,
+)
 from safety_filter.verify.requirement import requirement
 
 HAND_DETECTION = IsoSettings(approach="orthogonal", detection_capability=0.03)  # C = 0.128 m
@@ -77,7 +83,7 @@ def test_judge_waits_a_reaction_time_after_a_person_appears():
 
 
 def test_stepping_out_person_is_hidden_until_the_robot_is_near():
-    model = SteppingOut(Standing(1, (3.0, 0.0)), distance=1.0)
+    model = SteppingOut(Standing(1, (3.0, 0.0)), reach=lambda person, robot: 1.0)
     assert model.people(0.0) == []
     model.advance(0.0, DT, RobotState((1.5, 0.0)))
     assert model.people(DT) == []
@@ -85,9 +91,31 @@ def test_stepping_out_person_is_hidden_until_the_robot_is_near():
     assert [p.id for p in model.people(2 * DT)] == [1]
 
 
+def test_stepping_out_tests_people_and_robot_at_the_same_instant():
+    """The simulator hands over the robot's state at t with the people at t + dt: the robot's
+    position is carried on to t + dt by its velocity, so nobody steps out a tick late (nearer)."""
+    model = SteppingOut(Standing(1, (3.0, 0.0)), reach=lambda person, robot: 1.06)
+    model.advance(0.0, DT, RobotState((1.9, 0.0), velocity=(1.0, 0.0)))  # at 1.95 by t + dt
+    assert [p.id for p in model.people(DT)] == [1]
+
+
+def test_stepping_out_reach_is_the_budget_for_the_bearing_of_that_instant():
+    """The robot's bearing in the person's motion frame sets the budget: 0 degrees for a person
+    walking straight at the robot, 90 for one crossing in front of it."""
+    config = FilterConfig(robot="go1")
+    reach = stepping_out_reach(config, 0.1)
+    robot = RobotState((0.0, 0.0), velocity=(1.2, 0.0))
+    towards = Person(1, (3.0, 0.0), (-1.0, 0.0))
+    crossing = Person(2, (3.0, 0.0), (0.0, 1.0))
+    ahead, across = (filter_budget(config, 1.2, 1.0, a)["total"] + 0.1 for a in (0.0, 90.0))
+    assert reach(towards, robot) == pytest.approx(ahead)
+    assert reach(crossing, robot) == pytest.approx(across)
+    assert reach(towards, robot) > reach(crossing, robot)  # the zone reaches furthest ahead
+
+
 def test_person_already_near_at_the_start_is_visible_from_the_start():
     """Nobody can step out from closer than where they stand when the run begins."""
-    model = SteppingOut(Standing(1, (0.5, 0.3)), distance=1.0, robot_start=(0.0, 0.0))
+    model = SteppingOut(Standing(1, (0.5, 0.3)), reach=lambda person, robot: 1.0)
     assert [p.id for p in model.people(0.0)] == [1]
 
 
@@ -204,7 +232,8 @@ def test_filter_claiming_stronger_brakes_fails():
         if not r["passed"]
     ]
     assert failing and max(r["robot_speed"] for r in failing) == pytest.approx(1.5)
-    bad = evaluate_closed_loop(_encounter("scout_mini"), unsafe, plant, THIN_SLACK)
-    assert not bad["passed"]
+    # the person steps out exactly at the (claimed) budget: the last moment the filter promises
+    at_budget = _encounter("scout_mini", appear_extra=0.0)
+    assert not evaluate_closed_loop(at_budget, unsafe, plant, THIN_SLACK)["passed"]
     safe = FilterConfig(robot="scout_mini")
-    assert evaluate_closed_loop(_encounter("scout_mini"), safe, plant, THIN_SLACK)["passed"]
+    assert evaluate_closed_loop(at_budget, safe, plant, THIN_SLACK)["passed"]

@@ -59,7 +59,8 @@ class SweepSettings:
         min_reaction_fraction: the sampled real reaction time lies between this fraction of the
             declared one and the declared one.
         stepping_out_fraction: share of closed-loop people hidden until the robot is within the
-            filter's budgeted distance plus ``appear_extra`` (see :mod:`.closed_loop`).
+            filter's budgeted distance (for the geometry of that instant) plus ``appear_extra``
+            (see :mod:`.closed_loop`).
         max_appear_extra: largest ``appear_extra`` [m].
     """
 

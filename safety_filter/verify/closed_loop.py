@@ -6,10 +6,11 @@ standing there or walking at ``human_speed`` at ``approach_angle_deg`` (0: strai
 90: across its path, to the ``side``, 180: the same way), is placed so that both would reach the
 conflict point together, their path shifted sideways by ``lateral_offset``. In a "stepping out"
 case (``appear_extra`` >= 0) the person is hidden (absent, as behind a corner) until the robot
-first comes within the filter's own budgeted distance for the cruise speed, the person's speed
-and the angle (:func:`~.analytic.filter_budget`) plus ``appear_extra`` [m]: the last moment the
-filter promises to cope with, which puts its braking, its reaction-time assumption and its human
-term to the test (the speed-limit field cannot slow the robot for someone it has not seen). The
+first comes within the filter's own budgeted distance for the geometry of that instant (the
+robot's speed, the person's speed and the robot's bearing in their motion frame,
+:func:`stepping_out_reach`) plus ``appear_extra`` [m]: the last moment the filter promises to
+cope with, which puts its braking, its reaction-time assumption and its human term to the test
+(the speed-limit field cannot slow the robot for someone it has not seen). The
 robot perceives the person through the simulator's perception with the case's noise and dropout
 and a latency of the case's reaction time minus one control period (the loop's sampling adds up
 to one period, so the robot starts reacting at most ``reaction_time`` after a movement). It
@@ -29,6 +30,7 @@ import logging
 import math
 import zlib
 from dataclasses import replace
+from collections.abc import Callable
 from typing import Any
 
 from ..config import PROFILES, FilterConfig
@@ -72,21 +74,29 @@ def encounter(case: Case, config: FilterConfig) -> dict[str, Any]:
 
 
 class SteppingOut(PeopleModel):
-    """People of ``inner`` who stay hidden until the robot first comes within ``distance`` [m]
-    (sensor origin to centroid) of one of them; from then on they are present.
+    """People of ``inner`` who stay hidden until the robot first comes within
+    ``reach(person, robot)`` [m] (sensor origin to centroid) of one of them; from then on they are
+    present.
 
-    A person already within ``distance`` of ``robot_start`` [m] when the run begins cannot step
-    out later than that: they are visible from the start.
+    The test is made at one instant: the people at t + dt against the robot's position at t + dt,
+    predicted from its state at t (the simulator hands over the robot's state at t; a test
+    against that position would let a person step out up to one tick of travel nearer).
+    A person already within reach of ``robot_start`` when the run begins cannot step out later
+    than that: they are visible from the start.
     """
 
     def __init__(
-        self, inner: PeopleModel, distance: float, robot_start: tuple[float, float] = (0.0, 0.0)
+        self,
+        inner: PeopleModel,
+        reach: Callable[[Person, RobotState], float],
+        robot_start: RobotState = RobotState(),
     ) -> None:
         self.inner = inner
-        self.distance = float(distance)
-        self.visible = any(
-            math.dist(person.position, robot_start) <= self.distance for person in inner.people(0.0)
-        )
+        self.reach = reach
+        self.visible = self._near(inner.people(0.0), robot_start)
+
+    def _near(self, people: list[Person], robot: RobotState) -> bool:
+        return any(math.dist(p.position, robot.position) <= self.reach(p, robot) for p in people)
 
     def people(self, t: float) -> list[Person]:
         return self.inner.people(t) if self.visible else []
@@ -94,10 +104,27 @@ class SteppingOut(PeopleModel):
     def advance(self, t: float, dt: float, robot: RobotState) -> None:
         self.inner.advance(t, dt, robot)
         if not self.visible:
-            self.visible = any(
-                math.dist(person.position, robot.position) <= self.distance
-                for person in self.inner.people(t + dt)
-            )
+            x, y = robot.position
+            vx, vy = robot.velocity
+            ahead = replace(robot, position=(x + vx * dt, y + vy * dt))
+            self.visible = self._near(self.inner.people(t + dt), ahead)
+
+
+def stepping_out_reach(config: FilterConfig, extra: float) -> Callable[[Person, RobotState], float]:
+    """The distance [m] at which a hidden person steps out: the filter's budget
+    (:func:`~.analytic.filter_budget`) for the geometry of that instant (the robot's speed, the
+    person's speed and the robot's bearing in their motion frame) plus ``extra`` [m]."""
+
+    def reach(person: Person, robot: RobotState) -> float:
+        dx = robot.position[0] - person.position[0]
+        dy = robot.position[1] - person.position[1]
+        vx, vy = person.velocity
+        bearing = math.remainder(math.atan2(dy, dx) - math.atan2(vy, vx), math.tau)
+        speed = math.hypot(*robot.velocity)
+        budget = filter_budget(config, speed, math.hypot(vx, vy), abs(math.degrees(bearing)))
+        return budget["total"] + extra
+
+    return reach
 
 
 def _case_seed(case: Case) -> int:
@@ -136,8 +163,7 @@ def simulate(case: Case, config: FilterConfig, plant: Plant):
     else:
         person = Standing(1, layout["person_start"], heading=math.pi)
     if p["appear_extra"] >= 0:
-        budget = filter_budget(config, p["cruise_speed"], p["human_speed"], p["approach_angle_deg"])
-        person = SteppingOut(person, budget["total"] + p["appear_extra"], start.position)
+        person = SteppingOut(person, stepping_out_reach(config, p["appear_extra"]), start)
     perception = Perception(
         PerceptionSettings(
             latency=max(p["reaction_time"] - config.dt, 0.0),
@@ -272,4 +298,5 @@ __all__ = [
     "evaluate_closed_loop",
     "judge",
     "simulate",
+    "stepping_out_reach",
 ]

@@ -358,7 +358,8 @@ def write_report(rows: Sequence[dict[str, Any]], summary: dict[str, Any], out_di
         "on the true states: while the robot moves towards a person faster than the standstill "
         "tolerance, the separation must be at least the standard's requirement for its speed, "
         "its acceleration and the person's closing speed. Stepping-out cases hide the person "
-        "until the robot is within the filter's own budgeted distance (+ appear_extra).",
+        "until the robot is within the filter's own budgeted distance for the geometry of "
+        "that instant (+ appear_extra).",
         "",
         "## Results by robot and kind",
         "",
