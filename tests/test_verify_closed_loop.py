@@ -7,6 +7,7 @@ import pytest
 
 from safety_filter.config import FilterConfig, RobotProfile
 from safety_filter.sim.people import Standing
+from safety_filter.types import Person, RobotState
 from safety_filter.verify import (
     IsoSettings,
     SweepSettings,
@@ -14,9 +15,8 @@ from safety_filter.verify import (
     load_targets,
     run_campaign,
 )
-from safety_filter.verify.cases import Case
-from safety_filter.types import Person, RobotState
 from safety_filter.verify.analytic import filter_budget
+from safety_filter.verify.cases import Case
 from safety_filter.verify.closed_loop import (
     SteppingOut,
     evaluate_closed_loop,

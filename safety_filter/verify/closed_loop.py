@@ -29,8 +29,8 @@ from __future__ import annotations
 import logging
 import math
 import zlib
-from dataclasses import replace
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from ..config import PROFILES, FilterConfig
@@ -89,11 +89,12 @@ class SteppingOut(PeopleModel):
         self,
         inner: PeopleModel,
         reach: Callable[[Person, RobotState], float],
-        robot_start: RobotState = RobotState(),
+        robot_start: RobotState | None = None,
     ) -> None:
         self.inner = inner
         self.reach = reach
-        self.visible = self._near(inner.people(0.0), robot_start)
+        start = RobotState() if robot_start is None else robot_start  # None: at rest at the origin
+        self.visible = self._near(inner.people(0.0), start)
 
     def _near(self, people: list[Person], robot: RobotState) -> bool:
         return any(math.dist(p.position, robot.position) <= self.reach(p, robot) for p in people)
