@@ -16,7 +16,7 @@ from safety_filter.verify import (
     run_campaign,
 )
 from safety_filter.verify.analytic import filter_budget
-from safety_filter.verify.cases import Case
+from safety_filter.verify.cases import Case, closed_loop_case
 from safety_filter.verify.closed_loop import (
     SteppingOut,
     evaluate_closed_loop,
@@ -237,3 +237,23 @@ def test_filter_claiming_stronger_brakes_fails():
     assert not evaluate_closed_loop(at_budget, unsafe, plant, THIN_SLACK)["passed"]
     safe = FilterConfig(robot="scout_mini")
     assert evaluate_closed_loop(at_budget, safe, plant, THIN_SLACK)["passed"]
+
+
+@pytest.mark.parametrize(
+    ("robot", "index"),
+    [
+        ("scout_mini", 135),  # crossing at 80 degrees: the robot was 25 degrees off their heading
+        ("go1", 874),  # standing person, robot at 1.43 m/s: stepped out a tick late before
+    ],
+)
+def test_sweep_cases_that_stepped_out_inside_the_budget_now_pass(robot, index):
+    """Two cases of the default sweep (seed 0) that violated while a stepping-out person was
+    placed by the angle between the paths and against the robot's position one tick old."""
+    config = FilterConfig(robot=robot)
+    plant = default_plant(config.profile)
+    iso = IsoSettings()
+    max_speed = config.profile.max_velocity[0]
+    case = closed_loop_case(robot, index, 0, max_speed, plant, iso, SweepSettings())
+    assert case.params["appear_extra"] >= 0.0  # a stepping-out case
+    row = evaluate_closed_loop(case, config, plant, iso)
+    assert row["passed"] and row["margin"] > 0.0, row
