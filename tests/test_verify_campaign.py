@@ -90,6 +90,20 @@ def test_resume_refuses_other_settings(tmp_path):
         )
 
 
+def test_resume_refuses_a_campaign_of_another_method(tmp_path):
+    """A campaign written before the evaluation method changed (its settings without this
+    revision) is not extended with rows judged the new way."""
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    run_campaign(targets, iso, out, sweep=ANALYTIC, report=False)
+    settings = out / "settings.json"
+    stored = json.loads(settings.read_text(encoding="utf-8"))
+    assert stored.pop("method") == campaign_module.METHOD
+    settings.write_text(json.dumps(stored), encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"other settings \(\['method'\]\)"):
+        run_campaign(targets, iso, out, sweep=ANALYTIC, resume=True, report=False)
+
+
 def test_more_cases_extend_a_campaign(tmp_path, monkeypatch):
     (targets, iso), _ = _targets(tmp_path)
     out = tmp_path / "out"

@@ -23,6 +23,10 @@ from .settings import IsoSettings, Plant
 from .store import ResultsStore
 
 SUMMARY_FILE = "summary.json"
+#: Revision of how a case is evaluated, part of the settings a resumed campaign must share, so
+#: rows judged by different methods are never mixed in one results file. 2 (25 December 2026):
+#: a stepping-out person appears at the budget for the geometry of that instant.
+METHOD = 2
 
 
 @dataclass(frozen=True)
@@ -192,6 +196,7 @@ def settings_record(
     sweep_dict = asdict(sweep)
     sweep_dict.pop("closed_loop")
     return {
+        "method": METHOD,
         "configs": {name: t.config.to_toml() for name, t in targets.items()},
         "plants": {name: t.plant.as_dict() for name, t in targets.items()},
         "iso": iso.as_dict(),
