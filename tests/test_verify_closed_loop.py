@@ -247,8 +247,9 @@ def test_filter_claiming_stronger_brakes_fails():
     ],
 )
 def test_sweep_cases_that_stepped_out_inside_the_budget_now_pass(robot, index):
-    """Two cases of the default sweep (seed 0) that violated while a stepping-out person was
-    placed by the angle between the paths and against the robot's position one tick old."""
+    """Two cases of the seed-0 sweep (beyond the default 100, within ``--cases 1000``) that
+    violated while a stepping-out person was placed by the angle between the paths and against
+    the robot's position one tick old."""
     config = FilterConfig(robot=robot)
     plant = default_plant(config.profile)
     iso = IsoSettings()
