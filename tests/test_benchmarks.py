@@ -313,3 +313,19 @@ def test_hot_path_benchmark_prints_every_function_for_both_implementations(capsy
         cells = rows[name]
         assert float(cells[2]) > 0 and float(cells[3]) >= float(cells[2])  # median, p99
     assert out.count("same commands in the recorded closed loop: yes") == 2
+
+
+def test_floor_benchmark_replays_the_function_and_daqp_as_the_filter_ran_them(capsys):
+    """``python -m benchmarks.floor`` end to end on a short loop: a row per part with positive
+    timings, the floor and the step/solve ratio, and replays equal to the filter's bit for bit."""
+    from benchmarks import floor
+
+    argv = ["--robots", "scout_mini", "--people", "4", "--ticks", "30", "--warmup", "5"]
+    assert floor.main([*argv, "--rounds", "2", "--native", "off", "--no-pin"]) == 0
+    out = capsys.readouterr().out
+    rows = {line[:26].strip(): line[26:].split() for line in out.splitlines() if line[:2] == "  "}
+    for name in (*floor.PARTS, "SafetyFilter.step"):
+        calls, median, p99 = rows[name]
+        assert int(calls) > 0 and 0 < float(median) <= float(p99)
+    assert "step / filter's solve:" in out
+    assert "replays equal the filter's: yes" in out
