@@ -53,7 +53,6 @@ from .harness import CALL_FIELDS, Case, passes_needed
 from .problem_sets import TickInput, load_sets
 from .summary import summarise_ticks
 
-
 #: Columns of the suite's ticks.csv, one row per timed ``step``.
 TICK_FIELDS = (
     *CALL_FIELDS,

@@ -14,7 +14,10 @@ composes, in one compiled call:
   person there), and the rows of the per-slot constraint parts (:data:`~.constraints.PARTS`);
 - for the tick: the field's minimum over people and its Jacobian (casadi's automatic
   differentiation through the rollout: exactly grad f(p̄) . J), the braking matrix, and the rows
-  of the per-tick parts; then G and h stacked in the part list's order.
+  of the per-tick parts;
+- G and h: every part's rows stacked in the part list's order, as copies in the whole tick's
+  (MX) function rather than one SX assignment per entry (which was most of the compiled code:
+  the C for K = 100 fell from 1.5 MB to 0.6 MB).
 
 The equations are those of :mod:`.proxemics`, evaluated here with the casadi arithmetic
 (:mod:`.arithmetic`); casadi runs them in its virtual machine or as compiled C (:mod:`.native`).
@@ -414,32 +417,18 @@ def model_function(
         field_jacobian=field_jacobian,
         groups=group_terms,
     )
-    blocks_t, rhs, slices, hard = [], [], {}, []
-    slot_outputs = iter(mapped_out[6:])
-    start = 0
-    for part in instances:
-        if part.per_slot:
-            G_t, h = next(slot_outputs), ca.vec(next(slot_outputs))
-        else:
-            G, h = part.tick_rows(tick)
-            G_t = G.T
-        count = G_t.shape[1]
-        blocks_t.append(G_t)
-        rhs.append(h)
-        slices[part.name] = slice(start, start + count)
-        hard += [part.hard] * count
-        start += count
-    G_t = ca.horzcat(*blocks_t)
-    pattern = np.array(ca.DM(G_t.sparsity(), 1)).T > 0.5
     bound = approach_bound(profile, planned, tick.speed_bound, tick.brake_accel)
     combine_out = {
         "monitored": monitored,  # (K, C) column-major: the (C, K) array numpy reads
         "braking_bound": bound,
-        "G": ca.densify(G_t),  # (n, m) column-major: the (m, n) array numpy reads
-        "h": ca.densify(ca.vertcat(*rhs)),
         "field": field,
         "field_jacobian": field_jacobian,
     }
+    tick_rows = []  # each per-tick part's G^T (its structural zeros: the QP's pattern) and h
+    for part in instances:
+        if not part.per_slot:
+            part_G, part_h = part.tick_rows(tick)
+            tick_rows += [part_G.T, ca.densify(part_h)]
     combine = ca.Function(
         "combine",
         [
@@ -452,9 +441,9 @@ def model_function(
             jac,
             ubar_term,
             start_jac,
-            *mapped_out,
+            *mapped_out[:6],
         ],
-        [ca.densify(value) for value in combine_out.values()],
+        [ca.densify(value) for value in combine_out.values()] + tick_rows,
         {"cse": True},
     )
 
@@ -479,11 +468,44 @@ def model_function(
         stacked_m,
     )
     combined = combine(
-        x0_m, stacked_m, persons_m, motion_m, groups_m, positions_m, jac_m, ubar_m, start_j, *slots
+        x0_m,
+        stacked_m,
+        persons_m,
+        motion_m,
+        groups_m,
+        positions_m,
+        jac_m,
+        ubar_m,
+        start_j,
+        *slots[:6],
     )
-    named = {
+    # G and h stacked in the part list's order: copies at this level, not one SX assignment
+    # per entry (which made most of the compiled code)
+    blocks_t: list[ca.MX] = []
+    rhs: list[ca.MX] = []
+    slices, hard = {}, []
+    from_combine = dict(zip(combine_out, combined[: len(combine_out)], strict=True))
+    slot_rows, part_rows = iter(slots[6:]), iter(combined[len(combine_out) :])
+    start = 0
+    for part in instances:
+        rows = slot_rows if part.per_slot else part_rows
+        G_t, h = next(rows), ca.vec(next(rows))
+        count = G_t.shape[1]
+        blocks_t.append(G_t)
+        rhs.append(h)
+        slices[part.name] = slice(start, start + count)
+        hard += [part.hard] * count
+        start += count
+    G_t = ca.horzcat(*blocks_t)
+    pattern = np.array(ca.DM(G_t.sparsity(), 1)).T > 0.5
+    named: dict[str, ca.MX] = {
         "now": slots[0],
-        **dict(zip(combine_out, combined, strict=True)),
+        "monitored": from_combine["monitored"],
+        "braking_bound": from_combine["braking_bound"],
+        "G": ca.densify(G_t),  # (n, m) column-major: the (m, n) array numpy reads
+        "h": ca.densify(ca.vertcat(*rhs)),
+        "field": from_combine["field"],
+        "field_jacobian": from_combine["field_jacobian"],
         "positions": positions_m,
         "jacobian": ca.densify(jac_m),
         "offset": slots[1],

@@ -2,12 +2,13 @@
 
 casadi's virtual machine runs the filter's per-tick function (about 40 000 instructions for
 K = 20 people) in roughly 150-250 us on a 2-core machine; the same function as C compiled with
-``cc -O1`` runs about 3.5 times faster. :func:`native` returns the compiled function when a C
+``cc -O2`` runs about 4 times faster. :func:`native` returns the compiled function when a C
 compiler is available, else the function itself (the results are the same to rounding).
 
 - The shared library is cached under :func:`cache_dir`, named by a hash of the generated source,
-  the compiler and its flags: a configuration is compiled once per machine (5-10 s for the
-  default K = 20 on a 2-core machine; later constructions load it in milliseconds).
+  the compiler and its flags: a configuration is compiled once per machine (3-6 s for the
+  default K = 20 on a 2-core machine, 15-40 s for K = 100; later constructions load it in
+  milliseconds).
 - Every loaded library is checked against the virtual machine on a seeded input before use.
 - Modes (``FilterConfig.native``): "auto" (compile when a compiler exists, else the virtual
   machine, logged), "off", "require" (raise :class:`~.exceptions.NativeCodeError` when not
@@ -34,8 +35,9 @@ from .exceptions import ConfigError, NativeCodeError
 logger = logging.getLogger(__name__)
 
 MODES = ("auto", "off", "require")
-#: Optimisation flags: -O1 runs as fast as -O2 on this code and compiles in half the time.
-FLAGS = ("-O1", "-fPIC", "-shared")
+#: Optimisation flags: -O2 runs the per-tick function 14-17 % faster than -O1 and compiles in
+#: about the same time (2.5 s for the Scout Mini's K = 20 on a 2-core machine).
+FLAGS = ("-O2", "-fPIC", "-shared")
 #: Longest compilation accepted [s].
 COMPILE_TIMEOUT = 600.0
 #: Largest difference [relative] accepted between the library and the virtual machine.
