@@ -8,7 +8,8 @@ Run 1 (Twist, one person): free driving; stale odometry; stale tracks; planner s
 an engaged person walks 4 m towards the robot at 0.8 m/s and stops, the planner driving at
 0.8 m/s towards them. Run 2 (TwistStamped, 20 people standing near the path, the output
 remapped with --ros-args): latency of each output message (its stamp is the input's) and
-output rate.
+output rate. Run 1 ends the node with SIGTERM, run 2 with SIGINT (driving at 0.3 m/s): each
+time the node's last command must be a zero one.
 """
 
 from __future__ import annotations
@@ -179,16 +180,26 @@ def start_node(out: Path, name: str, stamped: bool, *ros_args: str) -> subproces
     )
 
 
-def stop_node(process: subprocess.Popen) -> int:
-    """SIGINT the node by its PID, then SIGKILL after 10 s."""
+def stop_node(process: subprocess.Popen, signum: int = signal.SIGINT) -> int:
+    """``signum`` to the node by its PID, then SIGKILL after 10 s."""
     if process.poll() is None:
-        os.kill(process.pid, signal.SIGINT)
+        os.kill(process.pid, signum)
         try:
             return process.wait(10)
         except subprocess.TimeoutExpired:
             os.kill(process.pid, signal.SIGKILL)
             return process.wait(5)
     return process.returncode
+
+
+def stop_node_listening(world: World, process: subprocess.Popen, signum: int) -> dict:
+    """Stop the node with ``signum``; its exit code, the vx commanded when the signal was sent
+    and that of the last command the world received after it (None: none came)."""
+    signalled, before = time.monotonic(), world.v
+    code = stop_node(process, signum)
+    world.spin_for(0.5)
+    after = [vx for t, vx, _ in world.outputs if t >= signalled]
+    return {"exit": code, "command_before": before, "final_command": after[-1] if after else None}
 
 
 def moving(world: World, speed: float):
@@ -291,7 +302,7 @@ def run_one_person(out: Path) -> dict:
                 still_since = None
         result["approach"] = {"samples": samples, "final_diagnostics": dict(world.diagnostics)}
     finally:
-        result["node_exit"] = stop_node(node)
+        result["node_end"] = stop_node_listening(world, node, signal.SIGTERM)
         world.destroy_node()
     return result
 
@@ -330,7 +341,7 @@ def run_twenty_people(out: Path) -> dict:
                 statuses=sorted({s for _, s in world.states}),
             )
     finally:
-        result["node_exit"] = stop_node(node)
+        result["node_end"] = stop_node_listening(world, node, signal.SIGINT)
         world.destroy_node()
     return result
 

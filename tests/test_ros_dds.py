@@ -90,9 +90,14 @@ def measured(tmp_path_factory):
 
 
 def test_both_nodes_ran_and_stopped_cleanly(measured):
+    """Each node ran, exited 0 on its signal (run 1 SIGTERM, run 2 SIGINT) and left the robot
+    commanded to stop: its last command, received after the signal, is zero (run 2 was driving
+    at 0.3 m/s until then)."""
     for run in ("one_person", "twenty_people"):
+        end = measured[run]["node_end"]
         assert measured[run]["started"], run
-        assert measured[run]["node_exit"] == 0, run
+        assert (end["exit"], end["final_command"]) == (0, 0.0), (run, end)
+    assert measured["twenty_people"]["node_end"]["command_before"] > 0.1
 
 
 @pytest.mark.parametrize("source", ["stale_odometry", "stale_people"])

@@ -9,6 +9,7 @@ the nominal command's stamp (so its consumer can measure the input-to-output lat
 
 from __future__ import annotations
 
+import signal
 import time
 from typing import cast
 
@@ -17,6 +18,12 @@ from ..types import Command
 from . import convert, outputs
 from .core import NodeCore, TickOutput
 from .params import NODE_NAME, NodeParams
+
+#: Longest wait [s] for the callbacks between checks for SIGINT/SIGTERM (the executor returns as
+#: soon as a callback is ready, so this bounds only how late a signal is seen).
+SIGNAL_POLL = 0.1
+#: Longest wait [s] for every reliable subscriber to acknowledge the final zero command.
+FINAL_STOP_WAIT = 1.0
 
 
 def _import_ros():
@@ -181,34 +188,53 @@ def make_node(params: NodeParams):
 
 
 def main(params: NodeParams, ros_args: list[str]) -> int:
-    """Run the node until interrupted (``safety-filter ros``); leaves the robot commanded to
-    stop (one zero command) when it ends."""
-    rclpy, _ = _import_ros()
-    from rclpy.executors import ExternalShutdownException
+    """Run the node until SIGINT or SIGTERM (``safety-filter ros``), then leave the robot
+    commanded to stop: one zero command, waited for until every reliable subscriber has it (at
+    most :data:`FINAL_STOP_WAIT`).
 
-    rclpy.init(args=["safety-filter", *ros_args])
+    rclpy's own signal handlers are not installed: they shut the context down the moment the
+    signal arrives, so the zero command raced the shutdown and could not be published ("context
+    is invalid", seen under load). Here SIGINT raises KeyboardInterrupt (Python's default) and
+    SIGTERM is made to do the same; the executor wakes at least every :data:`SIGNAL_POLL`
+    seconds so Python can run the handler."""
+    rclpy, _ = _import_ros()
+    from rclpy.duration import Duration
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=["safety-filter", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    executor = SingleThreadedExecutor()
     node = None
     try:
         node = make_node(params)
-        rclpy.spin(node)
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SIGNAL_POLL)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # rclpy can fail to take a message whose context SIGINT has just shut down (seen under
-        # load, as in other rclpy nodes); only then is it the end of a clean shutdown.
-        if rclpy.ok():
-            raise
     finally:
+        signal.signal(signal.SIGTERM, previous)
         if node is not None:
-            if rclpy.ok():
+            if rclpy.ok():  # not shut down by someone else: the context still publishes
                 stop = node._command_message(
                     TickOutput(Command.zero(), "stop", "node shutting down"),
                     node.get_clock().now().to_msg(),
                 )
                 node.cmd_out.publish(stop)
+                if not node.cmd_out.wait_for_all_acked(Duration(seconds=FINAL_STOP_WAIT)):
+                    node.get_logger().warning(
+                        f"the final zero command was not acknowledged within {FINAL_STOP_WAIT} s"
+                    )
+            executor.shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM handled as SIGINT is: a KeyboardInterrupt in the main thread."""
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 __all__ = ["main", "make_node"]
