@@ -122,7 +122,8 @@ def baseline_package(root: Path) -> str:
 
 # --- the closed loop -----------------------------------------------------------------------
 def closed_loop(impl, filt, people: int, ticks: int, on_tick: Callable | None = None):
-    """:func:`.tick.closed_loop`'s loop; yields (tick, elapsed ns of step, command tuple)."""
+    """The loop of :class:`.tick.CrowdLoop` (with ``impl``'s types); yields (tick, elapsed ns of
+    step, command tuple)."""
     dt = filt.config.dt
     pose = np.zeros(3)
     command = impl.Command.zero()

@@ -10,7 +10,7 @@ One way of timing a tick (:func:`timed_step`: ``perf_counter_ns`` around ``step`
 thread's CPU time, which leaves out the time other processes took the core), two sources of
 ticks:
 
-- a seeded crowd (default, :func:`closed_loop`): each robot driven closed loop (it moves with
+- a seeded crowd (default, :class:`CrowdLoop`): each robot driven closed loop (it moves with
   the filter's output) through people walking on seeded straight lines around its path,
   commanded forward and turning gently, so the QP changes every tick;
 - recorded ticks (``--problems DIR``, :class:`TickCase`): the inputs of the problem sets that
@@ -19,13 +19,16 @@ ticks:
   from ``SafetyFilter.reset()``. The suite's ``tick:<backend>`` cases are these, run by
   :mod:`.run` among its other cases.
 
-``--warmup`` ticks are discarded and ``--samples`` timed. The timer pins itself to one core and
-BLAS to one thread where it can, and leaves the garbage collector on, as a control loop does
-(the suite pins to ``--cores`` and turns the collector off while timing). It prints one row per
-(robot, backend, per-tick code, source, people): wall-time median, p99 and max, CPU-time median
-and p99, the medians of the filter's build and solve times over the ticks that solved a QP, and
-the statuses. When the filter reports its stages (``result.diagnostics["stages"]``: stage name
--> seconds), a second table gives each row's median per stage; without them, only the totals.
+``--warmup`` ticks are discarded and ``--samples`` timed; with the seeded crowd every case's
+loop is timed in ``--rounds`` alternating rounds (default 10: the cases share the machine's
+drift, which on a shared guest can change its speed by 1.5x within minutes). The timer pins
+itself to one core and BLAS to one thread where it can, and leaves the garbage collector on, as
+a control loop does (the suite pins to ``--cores`` and turns the collector off while timing). It
+prints one row per (robot, backend, per-tick code, source, people): wall-time median, p99 and
+max, CPU-time median and p99, the medians of the filter's build and solve times over the ticks
+that solved a QP, and the statuses. When the filter reports its stages
+(``result.diagnostics["stages"]``: stage name -> seconds), a second table gives each row's
+median per stage; without them, only the totals.
 """
 
 from __future__ import annotations
@@ -139,48 +142,61 @@ def crowd(
     return [person(i, tuple(position[i]), tuple(velocity[i])) for i in range(count)]
 
 
-def closed_loop(
-    robot: str,
-    solver: str,
-    people: int,
-    samples: int,
-    warmup: int,
-    native: str = "auto",
-    max_people: int | None = None,
-    settings: dict[str, Any] | None = None,
-) -> tuple[list[dict[str, Any]], str]:
+class CrowdLoop:
     """The seeded crowd of ``people``, closed loop: the robot moves with the filter's output
-    (unicycle/holonomic kinematics). The rows (:func:`tick_row`) of ``samples`` timed ticks after
-    ``warmup`` discarded ones, and the per-tick code that ran. ``max_people``: the filter's K
-    (None: its default); ``settings``: more FilterConfig fields (a --config file's)."""
-    fields = dict(settings or {})
-    if max_people is not None:
-        fields["max_people"] = max_people
-    config = FilterConfig.from_dict({**fields, "robot": robot, "solver": solver, "native": native})
-    safety_filter = SafetyFilter(config)  # compiles the per-tick function first when needed
-    errors = backend_errors()
-    dt = config.dt
-    rows = []
-    pose = np.zeros(3)
-    command = Command.zero()
-    for tick in range(warmup + samples):
-        crowd_now = crowd(people, tick, dt, 7, pose[:2]) if people else []
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
-        state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
-        nominal = Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
-        outcome, elapsed, cpu = timed_step(
-            safety_filter, TickInput(tick * dt, nominal, state, crowd_now), errors
+    (unicycle/holonomic kinematics). :meth:`run` continues the loop where it stopped, so cases
+    can be timed in alternating rounds. ``max_people``: the filter's K (None: its default);
+    ``settings``: more FilterConfig fields (a --config file's)."""
+
+    def __init__(
+        self,
+        robot: str,
+        solver: str,
+        people: int,
+        native: str = "auto",
+        max_people: int | None = None,
+        settings: dict[str, Any] | None = None,
+    ) -> None:
+        fields = dict(settings or {})
+        if max_people is not None:
+            fields["max_people"] = max_people
+        config = FilterConfig.from_dict(
+            {**fields, "robot": robot, "solver": solver, "native": native}
         )
-        if isinstance(outcome, BaseException):  # no command came out: the robot stops
-            safety_filter.reset()
-            command = Command.zero()
-        else:
-            command = outcome.command
-        pose += dt * np.array([world[0], world[1], command.wz])
-        if tick >= warmup:
+        self.filter = SafetyFilter(config)  # compiles the per-tick function first when needed
+        self.people, self.dt = people, config.dt
+        self.errors = backend_errors()
+        self.tick = 0
+        self.pose = np.zeros(3)
+        self.command = Command.zero()
+
+    @property
+    def code(self) -> str:
+        """The per-tick code that ran (:func:`per_tick_code`)."""
+        return per_tick_code(self.filter)
+
+    def run(self, ticks: int) -> list[dict[str, Any]]:
+        """The rows (:func:`tick_row`) of the next ``ticks`` ticks."""
+        rows = []
+        for tick in range(self.tick, self.tick + ticks):
+            pose, command = self.pose, self.command
+            crowd_now = crowd(self.people, tick, self.dt, 7, pose[:2]) if self.people else []
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
+            state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
+            nominal = Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
+            outcome, elapsed, cpu = timed_step(
+                self.filter, TickInput(tick * self.dt, nominal, state, crowd_now), self.errors
+            )
+            if isinstance(outcome, BaseException):  # no command came out: the robot stops
+                self.filter.reset()
+                self.command = Command.zero()
+            else:
+                self.command = outcome.command
+            pose += self.dt * np.array([world[0], world[1], self.command.wz])
             rows.append(tick_row(outcome, elapsed, cpu))
-    return rows, per_tick_code(safety_filter)
+        self.tick += ticks
+        return rows
 
 
 # --- source 2: recorded ticks, replayed (the suite's tick:<backend> cases) ---------------------
@@ -314,24 +330,26 @@ def stage_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> li
 
 
 def crowd_cases(args: argparse.Namespace) -> Iterator[tuple[dict[str, Any], list[dict]]]:
-    """(case, rows) of the seeded crowd, per robot, backend, native mode and number of people."""
+    """(case, rows) of the seeded crowd, per robot, backend, native mode and number of people;
+    every case's closed loop timed in ``--rounds`` alternating rounds (after its warm-up), so
+    a change of the machine's speed during the run reaches every case alike."""
+    loops = []
     for robot in args.robots:
         for solver in args.solvers:
             for native in args.native:
                 for people in args.people:
                     slots = max(args.max_people, people) if args.max_people else None
-                    rows, code = closed_loop(
-                        robot,
-                        solver,
-                        people,
-                        args.samples,
-                        args.warmup,
-                        native,
-                        slots,
-                        args.settings,
-                    )
-                    case = {"robot": robot, "solver": solver, "code": code, "source": "crowd"}
-                    yield {**case, "people": people}, rows
+                    loop = CrowdLoop(robot, solver, people, native, slots, args.settings)
+                    loop.run(args.warmup)
+                    case = {"robot": robot, "solver": solver, "source": "crowd"}
+                    loops.append(({**case, "people": people}, loop, []))
+    rounds = max(1, min(args.rounds, args.samples))
+    for index in range(rounds):
+        ticks = args.samples * (index + 1) // rounds - args.samples * index // rounds
+        for _, loop, rows in loops:
+            rows += loop.run(ticks)
+    for case, loop, rows in loops:
+        yield {**case, "code": loop.code}, rows
 
 
 def replay_cases(
@@ -376,6 +394,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="the filter's K: at least this, and at least each crowd size (0: the default 20)",
     )
     parser.add_argument("--warmup", type=int, default=100)
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=10,
+        help="seeded crowd: the cases' closed loops timed in this many alternating rounds",
+    )
     parser.add_argument(
         "--native",
         nargs="+",

@@ -245,6 +245,28 @@ def test_tick_timer_prints_one_row_per_case(capsys):
     assert len(found) == (2 if reports_stages() else 1)
 
 
+def test_crowd_loop_in_rounds_is_the_loop_run_through():
+    """``--rounds``: a crowd loop continued in pieces drives the robot exactly as one run of
+    the same ticks (same statuses, commands and pose), so alternating rounds change only when
+    each tick is timed."""
+    settings = {"time_limit": math.inf}  # no wall-clock decision: the loops must agree
+    whole = tick.CrowdLoop("scout_mini", "daqp", 3, "off", settings=settings)
+    pieces = tick.CrowdLoop("scout_mini", "daqp", 3, "off", settings=settings)
+    rows = whole.run(24)
+    pieced = [row for ticks in (5, 1, 10, 8) for row in pieces.run(ticks)]
+    assert [r["status"] for r in pieced] == [r["status"] for r in rows]
+    assert pieces.tick == whole.tick == 24
+    assert pieces.command == whole.command
+    assert (pieces.pose == whole.pose).all()
+
+
+def test_tick_timer_splits_the_samples_into_rounds(capsys):
+    """Every case gets exactly ``--samples`` timed ticks whatever the number of rounds."""
+    assert tick.main([*TICK_ARGS, "--people", "0", "2", "--rounds", "3"]) == 0
+    totals = tables(capsys.readouterr().out)[0]
+    assert [sum(row["statuses"].values()) for row in totals] == [20, 20]
+
+
 def test_tick_timer_prints_the_filter_stages_as_medians(capsys, monkeypatch):
     """Stages in ``diagnostics["stages"]`` [s] become a table of medians [us] per case, the
     filter's order first; a stage some ticks lack is the median over those that have it."""
