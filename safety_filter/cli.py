@@ -5,14 +5,19 @@ callable ``(args) -> int`` (the exit code). Arguments are checked as they are pa
 of :mod:`safety_filter.commands._args`), so a mistake stops the command before it starts. A
 usage mistake, and a library error (:class:`~.exceptions.SafetyFilterError`), prints one line
 on stderr (``safety-filter COMMAND: error: ...``) and exits 2; any other exception is a bug and
-keeps its traceback.
+keeps its traceback. SIGTERM (a process manager, ``docker stop``, ``kill``) ends a command as
+Ctrl-C does: a :class:`Terminated` (a KeyboardInterrupt) unwinds it, so a platform is closed
+(its stop frames sent), a run log gets its end line and the ROS node its final zero command;
+the exit code is 128 + the signal (130 for SIGINT, 143 for SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import threading
 from importlib import import_module
 from typing import NoReturn
 
@@ -35,6 +40,16 @@ COMMANDS: tuple[str, ...] = (
 LOG_LEVELS: tuple[str, ...] = ("debug", "info", "warning", "error")
 #: The loggers of this distribution (the filter, the simulator, the platform clients).
 LOGGERS: tuple[str, ...] = ("safety_filter", "platforms")
+
+
+class Terminated(KeyboardInterrupt):
+    """The command received SIGTERM; unwinds like Ctrl-C."""
+
+    signum = signal.SIGTERM
+
+
+def _terminate(signum: int, frame: object) -> NoReturn:
+    raise Terminated(f"signal {signum}")
 
 
 class Parser(argparse.ArgumentParser):
@@ -99,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     configure_logging(_handler_level(args))
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
         from .native import effective_mode
 
@@ -107,9 +124,14 @@ def main(argv: list[str] | None = None) -> int:
     except SafetyFilterError as err:
         print(f"safety-filter {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"safety-filter {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        signum = getattr(stop, "signum", signal.SIGINT)
+        how = "terminated" if signum == signal.SIGTERM else "interrupted"
+        print(f"safety-filter {args.command}: {how}", file=sys.stderr)
+        return 128 + int(signum)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

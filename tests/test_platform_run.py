@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import socket
+import subprocess
+import sys
+import time
 import uuid
 
 import numpy as np
@@ -134,3 +138,38 @@ def test_run_exit_code_reports_faults_late_ticks_and_stops(
     body = json.loads(out)
     assert body["platform_faults"] == faults and body["late_ticks"] == late
     assert bool(err) == bool(code)  # each reason for exit 1 is said on stderr
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_robot_and_ends_the_log(tmp_path):
+    """``safety-filter run`` on a Go1 (here a simulated one on loopback, in this process) ends on
+    SIGTERM as on Ctrl-C: the platform is closed, so the robot's last command is a stop, the run
+    log gets its end line, and the exit code is 143 with one line naming what happened."""
+    from platforms.go1 import SimulatedGo1
+
+    log = tmp_path / "run.jsonl"
+    with SimulatedGo1() as robot:
+        host, port = robot.address
+        command = [sys.executable, "-m", "safety_filter.cli", "run", "--platform", "go1"]
+        command += ["--scenario", "approach-standing", "--no-settle", "--duration", "60"]
+        command += ["--host", host, "--port", str(port), "--local-port", "0", "--log", str(log)]
+        child = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 60.0
+            while robot.velocity[0] < 0.1 and child.poll() is None:
+                assert time.monotonic() < deadline, "the robot never moved"
+                time.sleep(0.05)
+            assert child.poll() is None, child.stderr.read() if child.stderr else ""
+            child.send_signal(signal.SIGTERM)
+            _, err = child.communicate(timeout=30)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.communicate()
+        assert child.returncode == 128 + signal.SIGTERM, err
+        assert err.strip().splitlines()[-1] == "safety-filter run: terminated"
+        assert robot.velocity == (0.0, 0.0, 0.0)
+        last = robot.last_command
+        assert last is not None and tuple(last.velocity) == (0.0, 0.0) and last.yaw_speed == 0.0
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    assert lines[-1] == {"type": "end", "reason": "interrupted", "ticks": len(lines) - 2}

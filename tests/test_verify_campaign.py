@@ -419,7 +419,8 @@ def _rows_on_disk(out) -> list[dict]:
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_workers_end_when_the_campaign_process_is_killed(tmp_path, sig):
     """Kill a real ``safety-filter verify`` with two workers mid-campaign: its worker processes
-    and the resource tracker are gone within a few seconds."""
+    and the resource tracker are gone within a few seconds. SIGKILL ends it at once; SIGTERM
+    unwinds it as Ctrl-C does (exit 143, the command line's ``Terminated``), unfinished."""
     _, config = _targets(tmp_path)
     out = tmp_path / "out"
     process = _verify_process(config, out, cases=8, workers=2)
@@ -434,7 +435,8 @@ def test_workers_end_when_the_campaign_process_is_killed(tmp_path, sig):
         assert process.poll() is None, "the campaign ended before the kill"
         assert len(children) >= 3, children
         process.send_signal(sig)
-        assert process.wait(timeout=30) == -sig  # killed mid-campaign, not finished
+        ended = -sig if sig == signal.SIGKILL else 128 + sig
+        assert process.wait(timeout=30) == ended  # stopped mid-campaign, not finished
         deadline = time.monotonic() + 5.0
         while time.monotonic() < deadline and any(_alive(pid) for pid in children):
             time.sleep(0.05)

@@ -9,7 +9,6 @@ the nominal command's stamp (so its consumer can measure the input-to-output lat
 
 from __future__ import annotations
 
-import signal
 import time
 from typing import cast
 
@@ -194,16 +193,15 @@ def main(params: NodeParams, ros_args: list[str]) -> int:
 
     rclpy's own signal handlers are not installed: they shut the context down the moment the
     signal arrives, so the zero command raced the shutdown and could not be published ("context
-    is invalid", seen under load). Here SIGINT raises KeyboardInterrupt (Python's default) and
-    SIGTERM is made to do the same; the executor wakes at least every :data:`SIGNAL_POLL`
-    seconds so Python can run the handler."""
+    is invalid", seen under load). Here SIGINT raises KeyboardInterrupt (Python's default), and
+    so does SIGTERM under the command line (:class:`~safety_filter.cli.Terminated`); the
+    executor wakes at least every :data:`SIGNAL_POLL` seconds so Python can run the handler."""
     rclpy, _ = _import_ros()
     from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     rclpy.init(args=["safety-filter", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    previous = signal.signal(signal.SIGTERM, _interrupt)
     executor = SingleThreadedExecutor()
     node = None
     try:
@@ -214,7 +212,6 @@ def main(params: NodeParams, ros_args: list[str]) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        signal.signal(signal.SIGTERM, previous)
         if node is not None:
             if rclpy.ok():  # not shut down by someone else: the context still publishes
                 stop = node._command_message(
@@ -230,11 +227,6 @@ def main(params: NodeParams, ros_args: list[str]) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
-
-def _interrupt(signum: int, frame: object) -> None:
-    """SIGTERM handled as SIGINT is: a KeyboardInterrupt in the main thread."""
-    raise KeyboardInterrupt(f"signal {signum}")
 
 
 __all__ = ["main", "make_node"]
