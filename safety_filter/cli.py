@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"safety-filter {args.command}: {how}", file=sys.stderr)
         return 128 + int(signum)
     finally:
-        if main_thread:
+        if previous is not None:  # (None also when the old handler was not set from Python)
             signal.signal(signal.SIGTERM, previous)
 
 
