@@ -36,7 +36,7 @@ logger = logging.getLogger(__name__)
 
 MODES = ("auto", "off", "require")
 #: Optimisation flags: -O2 runs the per-tick function 14-17 % faster than -O1 and compiles in
-#: about the same time (2.5 s for the Scout Mini's K = 20 on a 2-core machine).
+#: about the same time (about 3 s for the Scout Mini's K = 20 on a 2-core machine).
 FLAGS = ("-O2", "-fPIC", "-shared")
 #: Longest compilation accepted [s].
 COMPILE_TIMEOUT = 600.0
