@@ -58,3 +58,21 @@ def test_no_hold_keeps_only_this_ticks_groups():
     memory = GroupMemory(hold=0.0, dt=0.05)
     memory.update(0.0, [TALK])
     assert memory.update(0.05, []) == []
+
+
+def test_the_filter_keeps_a_pair_out_of_when_one_member_is_left_in_view():
+    """With one person in the slots the filter runs no group search, but the memory still ages
+    and keeps the pair it saw a tick ago (moved on with its velocity) until the hold ends."""
+    from safety_filter import Command, FilterConfig, Person, RobotState, SafetyFilter
+
+    filt = SafetyFilter(FilterConfig(robot="scout_mini", native="off", track_hold=0.0))
+    robot = RobotState((0.0, 0.0), 0.0, (0.0, 0.0), 0.0)
+    pair = [Person(1, (3.0, 0.4), (-1.0, 0.0)), Person(2, (3.0, -0.4), (-1.0, 0.0))]
+
+    def groups(people, t):
+        found = filt.step(Command(0.5), robot, people, t=t).diagnostics["groups"]
+        return [(g["kind"], g["members"], g["centre"]) for g in found]
+
+    assert groups(pair, 0.0) == [("walking", [1, 2], [3.0, 0.0])]
+    assert groups(pair[:1], 0.05) == [("walking", [1, 2], [pytest.approx(2.95), 0.0])]
+    assert groups(pair[:1], 0.6) == []  # 0.6 s after it was last seen: past the 0.5 s hold
