@@ -445,20 +445,18 @@ class SafetyFilter:
         footprint), add those the detector reported within the last ``GroupRules.hold``
         seconds (:class:`~.group_memory.GroupMemory`), and pack them; the rest cannot be
         entered before the next ticks see them."""
-        found: list[Group] = []  # fewer than two people within reach make no group
-        if len(chosen) >= 2:
-            travel = rows[:, TableColumn.SPEED] * self._horizon_time
-            near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
-            motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x+iy, vx+ivy
-            index = chosen.tolist()
-            found = detect_groups(
-                motion[:, 0],
-                motion[:, 1],
-                rows[:, TableColumn.HEADING],
-                lambda k: people[index[k]],
-                cast(GroupRules, self.config.groups),
-                among=near,
-            )
+        travel = rows[:, TableColumn.SPEED] * self._horizon_time
+        near = rows[:, TableColumn.DISTANCE] - travel <= self._group_reach
+        motion = rows[:, PersonColumn.X : PersonColumn.VY + 1].view(complex)  # x + iy, vx + i vy
+        index = chosen.tolist()
+        found = detect_groups(
+            motion[:, 0],
+            motion[:, 1],
+            rows[:, TableColumn.HEADING],
+            lambda k: people[index[k]],
+            cast(GroupRules, self.config.groups),
+            among=near,
+        )
         kept = self.group_memory.update(self._last_t, found)  # and those missed just now
         return pack_groups(self.model.groups, kept, state[:2])
 

@@ -175,8 +175,6 @@ def find_groups(people: Sequence[Person], rules: GroupRules = DEFAULT_RULES) -> 
         The groups, each person in at most one, sorted by their first member's id; members in id
         order. Empty for fewer than two people.
     """
-    if len(people) < 2:
-        return []
     z = np.array([complex(*p.position) for p in people])
     w = np.array([complex(*p.velocity) for p in people])
     heading = np.array([math.nan if p.heading is None else p.heading for p in people])
@@ -196,7 +194,9 @@ def detect_groups(
     ``person(k)`` the person of entry k, and ``among`` the entries to search (None: all).
     ``person`` is called only for the people of candidate pairs (their ids order the search)
     and of the groups found (ids, velocity, engaged), so a tick in which no two people are near
-    and alike costs a few array operations only."""
+    and alike costs a few array operations only, and fewer than two people none."""
+    if len(z) < 2:  # no group
+        return []
     speed = np.abs(w)
     walking = speed >= rules.walking_speed
     known = heading == heading  # the body heading is known

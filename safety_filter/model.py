@@ -102,6 +102,11 @@ def _half_plane(positions, jac, ubar_term, k: int, qx, qy):
     return coefficients, nx * ox + ny * oy, (dx, dy, nx, ny)
 
 
+#: Outputs of :func:`_slot_function` before the per-slot parts' rows: now, offsets, d_safety,
+#: required, the field and its gradient.
+_SLOT_VALUES = 6
+
+
 def _slot_function(
     profile: RobotProfile,
     params: ProxemicParams,
@@ -441,7 +446,7 @@ def model_function(
             jac,
             ubar_term,
             start_jac,
-            *mapped_out[:6],
+            *mapped_out[:_SLOT_VALUES],
         ],
         [ca.densify(value) for value in combine_out.values()] + tick_rows,
         {"cse": True},
@@ -477,7 +482,7 @@ def model_function(
         jac_m,
         ubar_m,
         start_j,
-        *slots[:6],
+        *slots[:_SLOT_VALUES],
     )
     # G and h stacked in the part list's order: copies at this level, not one SX assignment
     # per entry (which made most of the compiled code)
@@ -485,7 +490,8 @@ def model_function(
     rhs: list[ca.MX] = []
     slices, hard = {}, []
     from_combine = dict(zip(combine_out, combined[: len(combine_out)], strict=True))
-    slot_rows, part_rows = iter(slots[6:]), iter(combined[len(combine_out) :])
+    slot_rows = iter(slots[_SLOT_VALUES:])
+    part_rows = iter(combined[len(combine_out) :])
     start = 0
     for part in instances:
         rows = slot_rows if part.per_slot else part_rows

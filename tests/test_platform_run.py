@@ -168,6 +168,10 @@ def test_sigterm_stops_the_robot_and_ends_the_log(tmp_path):
                 child.communicate()
         assert child.returncode == 128 + signal.SIGTERM, err
         assert err.strip().splitlines()[-1] == "safety-filter run: terminated"
+        # the robot's own thread may still be taking the last frames off its socket
+        deadline = time.monotonic() + 10.0
+        while robot.velocity != (0.0, 0.0, 0.0) and time.monotonic() < deadline:
+            time.sleep(0.01)
         assert robot.velocity == (0.0, 0.0, 0.0)
         last = robot.last_command
         assert last is not None and tuple(last.velocity) == (0.0, 0.0) and last.yaw_speed == 0.0
