@@ -54,7 +54,7 @@ from . import machine
 from .backends import backend_errors
 from .harness import CALL_FIELDS, Case, passes_needed
 from .problem_sets import TickInput, load_sets
-from .summary import summarise_ticks
+from .summary import stage_medians, summarise_ticks
 
 #: Columns of the suite's ticks.csv, one row per timed ``step``.
 TICK_FIELDS = (
@@ -263,13 +263,25 @@ FIGURES = (
 )
 
 
+#: The slowest share of a case's ticks (by CPU time) that the tail table reads.
+TAIL = 0.01
+
+
 def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """The figures of one case: :func:`.summary.summarise_ticks` (no deadline) and the count of
-    each status."""
+    """The figures of one case: :func:`.summary.summarise_ticks` (no deadline), the count of
+    each status, and the stage medians and statuses of its slowest :data:`TAIL` of ticks by CPU
+    time (at least one tick)."""
     figures = summarise_ticks(rows, budget_us=math.inf)
     figures["statuses"] = dict(Counter(row["status"] for row in rows))
     # the whole tick's median over the filter's own solve median, same run
     figures["solve_ratio"] = figures["median"] / figures["solve_median"]
+    slowest = sorted(rows, key=lambda row: row["cpu_us"])[-max(1, round(TAIL * len(rows))) :]
+    figures["tail"] = {
+        "ticks": len(slowest),
+        "cpu_median": float(np.median([row["cpu_us"] for row in slowest])),
+        "stages": stage_medians(slowest),
+        "statuses": dict(Counter(row["status"] for row in slowest)),
+    }
     return figures
 
 
@@ -326,6 +338,39 @@ def stage_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> li
             for name, (_, width) in zip(names, columns, strict=True)
         ]
         lines.append(" ".join([_keys(case), _number(figures["median"], 10), *cells]))
+    return lines
+
+
+def tail_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> list[str]:
+    """The tail table: for each (case, figures) whose ticks reported stages, its slowest
+    :data:`TAIL` of ticks by CPU time: their count, CPU median [us] and, per stage, their median
+    over the case's median of that stage. One stage far above the others points at a code path
+    (that stage's work grows on those ticks); all stages up alike point at the machine (the
+    core ran slower for a while: a shared guest's neighbours, frequency, caches)."""
+    names = ordered_stages([name for _, figures in measured for name in figures["stages"]])
+    if not names:
+        return []
+    columns = [(f"{name}_x", max(len(name) + 2, 7)) for name in names]
+    titles = (f"{title:>{width}}" for title, width in columns)
+    lines = [
+        f"# the slowest {TAIL:.0%} of each case's ticks by CPU time: each stage's median there over"
+        " its median over all ticks",
+        " ".join([_key_titles(), f"{'ticks':>6}", f"{'cpu_us':>8}", *titles]) + "  statuses",
+    ]
+    for case, figures in measured:
+        tail = figures["tail"]
+        if not figures["stages"]:
+            continue
+        ratios = [
+            tail["stages"].get(name, math.nan) / figures["stages"].get(name, math.nan)
+            for name in names
+        ]
+        cells = [
+            f"{'-' if not math.isfinite(r) else f'{r:.2f}':>{width}}"
+            for r, (_, width) in zip(ratios, columns, strict=True)
+        ]
+        head = [_keys(case), f"{tail['ticks']:>6}", _number(tail["cpu_median"], 8)]
+        lines.append(" ".join([*head, *cells]) + f"  {tail['statuses']}")
     return lines
 
 
@@ -461,7 +506,7 @@ def main(argv: list[str] | None = None) -> int:
             figures = summarise(rows)
             measured.append((case, figures))
             print(totals_row(case, figures), flush=True)
-    for line in stage_table(measured):
+    for line in [*stage_table(measured), *tail_table(measured)]:
         print(line)
     return 0
 

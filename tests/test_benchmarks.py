@@ -242,7 +242,7 @@ def test_tick_timer_prints_one_row_per_case(capsys):
     for row in totals:
         assert float(row["median_us"]) > 0 and float(row["p99_us"]) >= float(row["median_us"])
         assert sum(row["statuses"].values()) == 20
-    assert len(found) == (2 if reports_stages() else 1)
+    assert len(found) == (3 if reports_stages() else 1)  # totals, stages, tail
 
 
 def test_crowd_loop_in_rounds_is_the_loop_run_through():
@@ -285,12 +285,38 @@ def test_tick_timer_prints_the_filter_stages_as_medians(capsys, monkeypatch):
 
     monkeypatch.setattr(tick, "SafetyFilter", StagedFilter)
     assert tick.main([*TICK_ARGS, "--people", "2", "--samples", "10"]) == 0
-    totals, staged = tables(capsys.readouterr().out)
+    totals, staged, tail = tables(capsys.readouterr().out)
     assert len(totals) == 1 and sum(totals[0]["statuses"].values()) == 10
+    assert tail[0]["ticks"] == "1"  # 1 % of 10 ticks: the slowest one
     (row,) = staged
     assert list(row)[6:] == ["validate_us", "solve_us", "monitor_us", "extra_us"]
     assert [float(row[k]) for k in list(row)[6:]] == [1.0, 2.0, 4.0, 5.0]
     assert row["median_us"] == totals[0]["median_us"]
+
+
+def test_tail_table_names_the_stage_that_grows_on_the_slowest_ticks():
+    """The tail table divides each stage's median over the slowest 1 % of ticks (by CPU time)
+    by its median over all: a code path that costs more in one stage shows as that stage alone
+    far above 1, a slower machine as every stage up alike."""
+
+    def row(cpu_us: float, stages: dict[str, float]) -> dict:
+        nan = math.nan
+        return {
+            **{"time_us": cpu_us, "cpu_us": cpu_us, "status": "constrained", "stages": stages},
+            **{"solver_status": "solved", "build_us": nan, "solve_us": 5.0, "rest_us": nan},
+        }
+
+    ordinary = [row(100.0 + k * 1e-3, {"validate": 10.0, "groups": 20.0}) for k in range(198)]
+    case = {"robot": "r", "solver": "s", "code": "vm", "source": "crowd", "people": 5}
+    path = tick.summarise([*ordinary, *(row(300.0, {"validate": 10.0, "groups": 80.0}),) * 2])
+    machine = tick.summarise([*ordinary, *(row(300.0, {"validate": 30.0, "groups": 60.0}),) * 2])
+    lines = tick.tail_table([(case, path), (case, machine)])
+    (by_path, by_machine) = [line.split() for line in lines[2:]]
+    head = lines[1].split()
+    assert head[7:9] == ["validate_x", "groups_x"]
+    assert by_path[4:9] == ["5", "2", "300.0", "1.00", "4.00"]  # people, ticks, cpu, x, x
+    assert by_machine[7:9] == ["3.00", "3.00"]
+    assert path["tail"]["statuses"] == {"constrained": 2}
 
 
 def test_tick_rows_without_stages_give_no_stage_table():
@@ -303,6 +329,7 @@ def test_tick_rows_without_stages_give_no_stage_table():
     assert row["stages"] == {}
     case = {"robot": "r", "solver": "s", "code": "vm", "source": "crowd", "people": 0}
     assert tick.stage_table([(case, tick.summarise([row]))]) == []
+    assert tick.tail_table([(case, tick.summarise([row]))]) == []
     raised = tick.tick_row(ValueError("boom"), 1000, 1000)
     assert raised["status"] == "raised" and math.isnan(raised["build_us"])
 
