@@ -22,18 +22,20 @@ ticks:
 ``--warmup`` ticks are discarded and ``--samples`` timed; with the seeded crowd every case's
 loop is timed in ``--rounds`` alternating rounds (default 10: the cases share the machine's
 drift, which on a shared guest can change its speed by 1.5x within minutes). The timer pins
-itself to one core and BLAS to one thread where it can, and leaves the garbage collector on, as
-a control loop does (the suite pins to ``--cores`` and turns the collector off while timing). It
-prints one row per (robot, backend, per-tick code, source, people): wall-time median, p99 and
-max, CPU-time median and p99, the medians of the filter's build and solve times over the ticks
-that solved a QP, and the statuses. When the filter reports its stages
+itself to one core and BLAS to one thread where it can (``--no-pin``: neither, as a deployed
+filter runs, its BLAS threads then set by ``FilterConfig.blas_threads``), and leaves the garbage
+collector on, as a control loop does (the suite pins to ``--cores`` and turns the collector off
+while timing). It prints one row per (robot, backend, per-tick code, source, people): wall-time
+median, p99 and max, CPU-time median and p99, the medians of the filter's build and solve times
+over the ticks that solved a QP, and the statuses. When the filter reports its stages
 (``result.diagnostics["stages"]``: stage name -> seconds), a second table gives each row's
-median per stage; without them, only the totals.
+median per stage and a third the tail (:func:`tail_table`); without them, only the totals.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from collections import Counter
@@ -468,6 +470,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="FilterConfig settings for the seeded crowd (robot, solver and native come from "
         "the options above), e.g. groups = false",
     )
+    parser.add_argument(
+        "--no-pin",
+        action="store_true",
+        help="leave the CPU affinity and the BLAS threads alone (as a deployed filter runs: "
+        "then FilterConfig.blas_threads decides)",
+    )
     args = parser.parse_args(argv)
     args.settings = {}
     if args.config is not None:
@@ -491,7 +499,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         cases = replay_cases(args, sets)
         source = f"the ticks recorded in {args.problems}, replayed with their settings"
-    with machine.pinned_to_one_core() as hygiene:
+    with contextlib.ExitStack() as stack:
+        hygiene = "not pinned" if args.no_pin else stack.enter_context(machine.pinned_to_one_core())
         print(f"# {machine.cpu_model()}, Python {sys.version.split()[0]}, {hygiene}")
         print(f"# SafetyFilter.step on {source},")
         print(f"# {args.samples} samples after {args.warmup} warm-up")

@@ -433,6 +433,10 @@ class FilterConfig:
             (:class:`~safety_filter.facing.FacingRules`): at rest there, it turns in place to
             face the group's o-space centre (Kendon's F-formation; docs/filter.md section 11).
             Needs ``groups``. None = off: the heading is the one the nominal leaves.
+        blas_threads: threads of the process's BLAS pools, set process-wide when the filter is
+            built (:mod:`~safety_filter.threads`): 1 (default), since more make none of the
+            filter's small products faster and their waking stalls ticks by milliseconds on a
+            2-core computer; 0 leaves the process's setting as it is.
     """
 
     robot: str | RobotProfile = "scout_mini"
@@ -457,6 +461,7 @@ class FilterConfig:
     speed_rule: str = "paper"
     equilibrium: EquilibriumRules | None = field(default_factory=EquilibriumRules)
     facing: FacingRules | None = field(default_factory=FacingRules)
+    blas_threads: int = 1
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -468,7 +473,13 @@ class FilterConfig:
                 f"got {self.robot!r}"
             )
         set_(self, "dt", _check_number("FilterConfig", "dt", self.dt))
-        for name, low, high in (("horizon", 1, 200), ("max_people", 1, 500), ("max_groups", 1, 50)):
+        integers = (
+            ("horizon", 1, 200),
+            ("max_people", 1, 500),
+            ("max_groups", 1, 50),
+            ("blas_threads", 0, 1024),
+        )
+        for name, low, high in integers:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
                 raise ConfigError(f"FilterConfig.{name}: expected an integer in [{low}, {high}]")
@@ -604,6 +615,7 @@ class FilterConfig:
             "perception_latency": self.perception_latency,
             "max_groups": self.max_groups,
             "speed_rule": self.speed_rule,
+            "blas_threads": self.blas_threads,
             "habituation_path": None
             if self.habituation_path is None
             else str(self.habituation_path),

@@ -64,6 +64,7 @@ from .qp import QPBuilder, TickData
 from .qp_problem import QPProblem, all_finite
 from .smoothing import CommandSmoother, Proposal
 from .solvers import SolveResult, SolveStatus, make_backend
+from .threads import limit_blas_threads
 from .tracks import TrackHold, moved
 from .types import Command, Person, RobotState
 from .validation import tick_problem
@@ -121,6 +122,7 @@ class SafetyFilter:
     def __init__(self, config: FilterConfig | None = None) -> None:
         self.config = config if config is not None else FilterConfig()
         cfg = self.config
+        limit_blas_threads(cfg.blas_threads)  # process-wide (.threads)
         self.profile: RobotProfile = cfg.profile
         # FilterConfig has filled in these defaults (its fields also take the inputs' types).
         self.params = cast(ProxemicParams, cfg.proxemics)

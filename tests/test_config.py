@@ -54,6 +54,9 @@ def test_default_config_uses_paper_proxemics_for_the_robot():
         {"blocks": (1, 2)},
         {"time_limit": -1.0},
         {"solver": 3},
+        {"blas_threads": -1},
+        {"blas_threads": 1.0},
+        {"blas_threads": False},
     ],
 )
 def test_invalid_settings_raise_config_error(kwargs):
@@ -86,7 +89,9 @@ def test_profile_validation():
 
 
 def test_toml_round_trip(tmp_path):
-    config = FilterConfig(robot="go1", horizon=10, max_people=7, weights=Weights(comfort=2.0))
+    config = FilterConfig(
+        robot="go1", horizon=10, max_people=7, weights=Weights(comfort=2.0), blas_threads=0
+    )
     path = tmp_path / "filter.toml"
     config.to_toml(path)
     again = FilterConfig.from_toml(path)
