@@ -322,11 +322,9 @@ def stage_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> li
     """The per-stage table: for each (case, figures) whose ticks reported stages, the median
     total and the median of each stage [us] ("-": the case's ticks never reported that stage);
     no lines when no case reported any."""
-    names = ordered_stages([name for _, figures in measured for name in figures["stages"]])
+    names, columns, titles = _stage_columns(measured, "_us")
     if not names:
         return []
-    columns = [(f"{name}_us", max(len(name) + 3, 8)) for name in names]
-    titles = (f"{title:>{width}}" for title, width in columns)
     lines = [
         "# per-stage medians [us] (the filter's diagnostics['stages']; each over the ticks that"
         " report that stage)",
@@ -335,12 +333,20 @@ def stage_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> li
     for case, figures in measured:
         if not figures["stages"]:
             continue
-        cells = [
-            _number(figures["stages"].get(name, math.nan), width)
-            for name, (_, width) in zip(names, columns, strict=True)
-        ]
+        values = [figures["stages"].get(name, math.nan) for name in names]
+        cells = [_number(value, width) for value, (_, width) in zip(values, columns, strict=True)]
         lines.append(" ".join([_keys(case), _number(figures["median"], 10), *cells]))
     return lines
+
+
+def _stage_columns(
+    measured: Sequence[tuple[dict[str, Any], dict[str, Any]]], suffix: str
+) -> tuple[list[str], list[tuple[str, int]], list[str]]:
+    """The stages any case reported (:func:`ordered_stages`), their columns (title: the name
+    and ``suffix``, width) and the titles right-aligned to their widths."""
+    names = ordered_stages([name for _, figures in measured for name in figures["stages"]])
+    columns = [(f"{name}{suffix}", max(len(name) + len(suffix), 8)) for name in names]
+    return names, columns, [f"{title:>{width}}" for title, width in columns]
 
 
 def tail_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> list[str]:
@@ -349,11 +355,9 @@ def tail_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> lis
     over the case's median of that stage. One stage far above the others points at a code path
     (that stage's work grows on those ticks); all stages up alike point at the machine (the
     core ran slower for a while: a shared guest's neighbours, frequency, caches)."""
-    names = ordered_stages([name for _, figures in measured for name in figures["stages"]])
+    names, columns, titles = _stage_columns(measured, "_x")
     if not names:
         return []
-    columns = [(f"{name}_x", max(len(name) + 2, 7)) for name in names]
-    titles = (f"{title:>{width}}" for title, width in columns)
     lines = [
         f"# the slowest {TAIL:.0%} of each case's ticks by CPU time: each stage's median there over"
         " its median over all ticks",
@@ -368,8 +372,8 @@ def tail_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> lis
             for name in names
         ]
         cells = [
-            f"{'-' if not math.isfinite(r) else f'{r:.2f}':>{width}}"
-            for r, (_, width) in zip(ratios, columns, strict=True)
+            f"{'-' if not math.isfinite(ratio) else f'{ratio:.2f}':>{width}}"
+            for ratio, (_, width) in zip(ratios, columns, strict=True)
         ]
         head = [_keys(case), f"{tail['ticks']:>6}", _number(tail["cpu_median"], 8)]
         lines.append(" ".join([*head, *cells]) + f"  {tail['statuses']}")
