@@ -50,7 +50,6 @@ import contextlib
 import gc
 import importlib
 import logging
-import math
 import shutil
 import sys
 import tempfile
@@ -63,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from . import machine
-from .tick import crowd
+from .tick import crowd_tick
 
 NS = time.perf_counter_ns
 ORDER = [
@@ -128,11 +127,7 @@ def closed_loop(impl, filt, people: int, ticks: int, on_tick: Callable | None = 
     pose = np.zeros(3)
     command = impl.Command.zero()
     for tick in range(ticks):
-        crowd_now = crowd(people, tick, dt, 7, pose[:2], impl.Person) if people else []
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
-        state = impl.RobotState(tuple(pose[:2]), pose[2], world, command.wz)
-        nominal = impl.Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
+        nominal, state, crowd_now = crowd_tick(people, tick, dt, pose, command, impl)
         begin = NS()
         result = filt.step(nominal, state, crowd_now, t=tick * dt)
         elapsed = NS() - begin
@@ -140,7 +135,7 @@ def closed_loop(impl, filt, people: int, ticks: int, on_tick: Callable | None = 
         del result
         if on_tick is not None:
             on_tick(tick)
-        pose += dt * np.array([world[0], world[1], command.wz])
+        pose += dt * np.array([*state.velocity, command.wz])
         yield tick, elapsed, command.as_tuple()
 
 

@@ -43,6 +43,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter_ns, thread_time_ns
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -144,6 +145,25 @@ def crowd(
     return [person(i, tuple(position[i]), tuple(velocity[i])) for i in range(count)]
 
 
+#: This package's value types, as :func:`crowd_tick` builds the loop's inputs by default.
+OWN_TYPES = SimpleNamespace(Command=Command, RobotState=RobotState, Person=Person)
+
+
+def crowd_tick(
+    people: int, tick: int, dt: float, pose, command, types: Any = OWN_TYPES
+) -> tuple[Any, Any, list[Any]]:
+    """The inputs of the seeded crowd's closed loop at ``tick``: the nominal (forward, turning
+    gently), the robot's state at ``pose`` (x, y, yaw) moving with the last ``command`` and the
+    crowd of ``people``, built with ``types``' Command, RobotState and Person (another tree's
+    for a baseline run)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
+    state = types.RobotState(tuple(pose[:2]), pose[2], world, command.wz)
+    nominal = types.Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
+    crowd_now = crowd(people, tick, dt, 7, pose[:2], types.Person) if people else []
+    return nominal, state, crowd_now
+
+
 class CrowdLoop:
     """The seeded crowd of ``people``, closed loop: the robot moves with the filter's output
     (unicycle/holonomic kinematics). :meth:`run` continues the loop where it stopped, so cases
@@ -181,12 +201,9 @@ class CrowdLoop:
         """The rows (:func:`tick_row`) of the next ``ticks`` ticks."""
         rows = []
         for tick in range(self.tick, self.tick + ticks):
-            pose, command = self.pose, self.command
-            crowd_now = crowd(self.people, tick, self.dt, 7, pose[:2]) if self.people else []
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            world = (c * command.vx - s * command.vy, s * command.vx + c * command.vy)
-            state = RobotState(tuple(pose[:2]), pose[2], world, command.wz)
-            nominal = Command(0.8, 0.0, 0.3 * math.sin(0.05 * tick))
+            nominal, state, crowd_now = crowd_tick(
+                self.people, tick, self.dt, self.pose, self.command
+            )
             outcome, elapsed, cpu = timed_step(
                 self.filter, TickInput(tick * self.dt, nominal, state, crowd_now), self.errors
             )
@@ -195,7 +212,7 @@ class CrowdLoop:
                 self.command = Command.zero()
             else:
                 self.command = outcome.command
-            pose += self.dt * np.array([world[0], world[1], self.command.wz])
+            self.pose += self.dt * np.array([*state.velocity, self.command.wz])
             rows.append(tick_row(outcome, elapsed, cpu))
         self.tick += ticks
         return rows
