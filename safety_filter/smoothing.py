@@ -308,7 +308,7 @@ class CommandSmoother:
             new_velocity, new_acceleration = [], []
             dt = self.dt
             for i in self._axes:
-                move = t_all[i] - v_all[i]  # np.clip(move, -limit * dt, limit * dt)
+                move = t_all[i] - v_all[i]  # _clip(move, -step, step): step > 0, no zero tie
                 step = step_limit[i]
                 move = -step if move < -step else (step if move > step else move)
                 new_velocity.append(v_all[i] + move)
@@ -352,7 +352,7 @@ class CommandSmoother:
             acceleration = np.array(self._out.new_acceleration)
             ok = bool(np.isfinite(velocity).all() and np.isfinite(acceleration).all())
         if not ok:  # the last line: an acceleration-limited step, plain arithmetic
-            move = np.clip(target - self.velocity, -accel_limit * self.dt, accel_limit * self.dt)
+            move = _clip(target - self.velocity, -accel_limit * self.dt, accel_limit * self.dt)
             velocity, acceleration = self.velocity + move, move / self.dt
         inside = _clip(velocity, low, high)
         cut = bool((start != limited).any() or (inside != velocity).any())

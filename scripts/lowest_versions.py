@@ -6,8 +6,9 @@ Creates a fresh virtual environment (``--venv``, default a temporary folder), in
 from PyPI unless ``uv`` is on PATH, and has uv install every requirement that pyproject.toml names
 (the core dependencies and those of ``--extras``, default ``test``: every extra the test suite
 uses, pytest and hypothesis) at the lowest version allowed that has a wheel for this Python
-(``uv pip install --resolution lowest-direct --only-binary :all:``; the requirements of those
-packages resolve as usual). The package itself is not installed: the tests import it from this
+(``uv pip install --resolution lowest-direct --only-binary <each of them>``; the requirements of
+those packages resolve as usual, from source where they have no wheel, as ROS's empy). The
+package itself is not installed: the tests import it from this
 work tree. Prints each requirement's floor beside the version installed (a version above the
 floor means the floor has no wheel for this Python), then runs pytest (default: the whole suite,
 ``-q``) and exits with pytest's exit code.
@@ -89,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     if uv is None:
         _run([str(python), "-m", "pip", "install", "--quiet", "uv"])
         uv = str(python.parent / "uv")
-    lowest = ["--resolution", "lowest-direct", "--only-binary", ":all:"]
+    # wheels only for the requirements named here (their floors must have one); the packages
+    # they pull in resolve as usual, sdists included (ROS's empy has no wheel)
+    names = sorted({REQUIREMENT.match(requirement).group(1) for requirement in wanted})
+    lowest = ["--resolution", "lowest-direct", *(f"--only-binary={name}" for name in names)]
     _run([uv, "pip", "install", "--python", str(python), *lowest, *wanted])
     listed = _run(
         [uv, "pip", "list", "--python", str(python), "--format", "json"],

@@ -360,8 +360,9 @@ def test_ties_and_signed_zeros_match_the_old_implementation(robot):
 
 def test_numpy_ties_are_what_the_float_path_assumes():
     """The float path writes ``np.maximum(a, b)`` as ``a if a > b else b`` and ``np.minimum``
-    as ``a if a < b else b`` (a tie gives the second operand: its sign of zero), ``np.clip`` as
-    keeping the value on a tie. Should numpy change that, this fails first."""
+    as ``a if a < b else b`` (a tie gives the second operand: its sign of zero; numpy 1.24 to
+    2.x alike). Should numpy change that, this fails first. (``np.clip`` is not assumed: it
+    kept the bound's sign of zero on a tie before numpy 2.1, the value's since.)"""
     zeros = (0.0, -0.0)
     for a in zeros:
         for b in zeros:
@@ -371,8 +372,6 @@ def test_numpy_ties_are_what_the_float_path_assumes():
                 assert same(np.minimum(array, b), np.full(n, a if a < b else b))
                 assert same(np.maximum(array, np.full(n, b)), np.full(n, a if a > b else b))
                 assert same(np.minimum(array, np.full(n, b)), np.full(n, a if a < b else b))
-                assert same(np.clip(array, b, 1.0), np.full(n, a))
-                assert same(np.clip(array, -1.0, b), np.full(n, a))
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.longdouble, ">f8", np.int64, object])
