@@ -124,10 +124,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "human-speed-term-dropped-from-d-safety",
         "safety_filter/proxemics/zones.py",
-        "        speed * k, r_min, f_v=params.f_v, t1=params.t1, t2=params.t2, "
-        "robot_size=params.robot_size",
-        "        0.0 * k, r_min, f_v=params.f_v, t1=params.t1, t2=params.t2, "
-        "robot_size=params.robot_size",
+        "    return closing * f_v * (t1 + t2) + r_min + robot_size\n",
+        "    return 0.0 * closing * f_v * (t1 + t2) + r_min + robot_size\n",
         (T_PROPS, T_ORACLE),
     ),
     Mutation(
@@ -361,6 +359,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         "        kept = self.group_memory.update(self._last_t, found)",
         "        kept = found",
         ("tests/test_group_space.py",),
+    ),
+    Mutation(
+        "blas-pool-left-alone",
+        FILTER,
+        "        limit_blas_threads(cfg.blas_threads)  # process-wide (.threads)\n",
+        "",
+        ("tests/test_threads.py",),
     ),
 )
 
