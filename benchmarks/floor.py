@@ -27,7 +27,6 @@ filter's solve (the ratio issue 12 bounds by 2). Only the default DAQP backend i
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import sys
 import time
@@ -198,8 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     impl = implementation("safety_filter")
     same = True
-    with contextlib.ExitStack() as stack:
-        pinned = "not pinned" if args.no_pin else stack.enter_context(machine.pinned_to_one_core())
+    with machine.pinned_unless(args.no_pin) as pinned:
         print(f"# {impl.file}; Python {sys.version.split()[0]}, numpy {np.__version__}, {pinned}")
         print("# per call: perf_counter_ns; DAQP's steps are the filter's backend's, replayed")
         for robot in args.robots:

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import argparse
 import atexit
-import contextlib
 import gc
 import importlib
 import logging
@@ -454,8 +453,7 @@ def main(argv: list[str] | None = None) -> int:
         impls.append(implementation(baseline_package(args.baseline.resolve())))
     else:
         args.rounds = 1
-    with contextlib.ExitStack() as stack:
-        pinned = "not pinned" if args.no_pin else stack.enter_context(machine.pinned_to_one_core())
+    with machine.pinned_unless(args.no_pin) as pinned:
         for impl in impls:
             print(f"# {impl.name}: {impl.file}")
         print(f"# Python {sys.version.split()[0]}, numpy {np.__version__}, {pinned}")

@@ -78,6 +78,17 @@ def pinned_to_one_core() -> Iterator[str]:
         yield ", ".join(notes)
 
 
+@contextlib.contextmanager
+def pinned_unless(leave: bool) -> Iterator[str]:
+    """:func:`pinned_to_one_core`, or, when ``leave`` (a ``--no-pin``), the affinity and the BLAS
+    threads left as they are; yields what was done, as text."""
+    if leave:
+        yield "not pinned"
+        return
+    with pinned_to_one_core() as done:
+        yield done
+
+
 def affinity() -> list[int]:
     """The CPUs this process may run on (all of them where the call does not exist)."""
     if hasattr(os, "sched_getaffinity"):

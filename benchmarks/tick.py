@@ -35,7 +35,6 @@ median per stage and a third the tail (:func:`tail_table`); without them, only t
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import sys
 from collections import Counter
@@ -381,9 +380,9 @@ def tail_table(measured: Sequence[tuple[dict[str, Any], dict[str, Any]]]) -> lis
         " ".join([_key_titles(), f"{'ticks':>6}", f"{'cpu_us':>8}", *titles]) + "  statuses",
     ]
     for case, figures in measured:
-        tail = figures["tail"]
         if not figures["stages"]:
             continue
+        tail = figures["tail"]
         ratios = [
             tail["stages"].get(name, math.nan) / figures["stages"].get(name, math.nan)
             for name in names
@@ -520,8 +519,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         cases = replay_cases(args, sets)
         source = f"the ticks recorded in {args.problems}, replayed with their settings"
-    with contextlib.ExitStack() as stack:
-        hygiene = "not pinned" if args.no_pin else stack.enter_context(machine.pinned_to_one_core())
+    with machine.pinned_unless(args.no_pin) as hygiene:
         print(f"# {machine.cpu_model()}, Python {sys.version.split()[0]}, {hygiene}")
         print(f"# SafetyFilter.step on {source},")
         print(f"# {args.samples} samples after {args.warmup} warm-up")

@@ -21,19 +21,15 @@ def limit_blas_threads(threads: int) -> None:
     process-wide and lasting, as an ``OPENBLAS_NUM_THREADS`` set before the import would be."""
     if threads == 0:
         return
-    from threadpoolctl import threadpool_info, threadpool_limits
+    from threadpoolctl import ThreadpoolController
 
-    before = {
-        info["filepath"]: info["num_threads"]
-        for info in threadpool_info()
-        if info["user_api"] == "blas"
-    }
-    if not before:  # a BLAS threadpoolctl does not know (3.5 knows numpy's and scipy's)
+    blas = ThreadpoolController().select(user_api="blas")
+    pools = blas.info()
+    changed = [pool["filepath"] for pool in pools if pool["num_threads"] != threads]
+    if not pools:  # a BLAS threadpoolctl does not know (3.5 knows numpy's and scipy's)
         logger.info("no BLAS library found by threadpoolctl: its threads are left as they are")
-        return
-    threadpool_limits(limits=threads, user_api="blas")
-    changed = [path for path, count in before.items() if count != threads]
-    if changed:
+    elif changed:
+        blas.limit(limits=threads)
         logger.info(
             "BLAS set to %d thread(s) in this process (FilterConfig.blas_threads): %s",
             threads,
