@@ -70,17 +70,32 @@ def _reject_unknown(cls: type, data: dict) -> None:
         raise ConfigError(f"unknown {cls.__name__} settings: {sorted(unknown)}")
 
 
-def load_toml(path: str | Path) -> dict:
-    """The TOML file at ``path`` as a mapping (ConfigError when unreadable)."""
+def _tomllib() -> Any:
+    """The standard library's TOML reader (``tomli`` on Python 3.10)."""
     if sys.version_info >= (3, 11):
         import tomllib
     else:  # Python 3.10
         import tomli as tomllib
+    return tomllib
+
+
+def load_toml(path: str | Path) -> dict:
+    """The TOML file at ``path`` as a mapping (ConfigError when unreadable)."""
+    tomllib = _tomllib()
     try:
         with open(path, "rb") as handle:
             return tomllib.load(handle)
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise ConfigError(f"cannot read {path}: {err}") from err
+
+
+def parse_toml(text: str) -> dict | None:
+    """``text`` read as TOML, or None when it is not TOML."""
+    tomllib = _tomllib()
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return None
 
 
 def _without_none(data: dict) -> dict:

@@ -195,7 +195,7 @@ class CommandSmoother:
             self.velocity = np.zeros(self.profile.nu)
             return 0.0
         velocity = np.asarray(velocity, dtype=float)
-        self.velocity = np.clip(velocity, self.lower, self.upper)
+        self.velocity = _clip(velocity, self.lower, self.upper)
         return float(np.abs(velocity - self.velocity).max())
 
     def propose(self, target: NDArray[np.float64] | Sequence[float]) -> Proposal:

@@ -90,6 +90,36 @@ def test_resume_refuses_other_settings(tmp_path):
         )
 
 
+def test_resume_names_each_setting_that_differs(tmp_path):
+    """The refusal names the differing keys, down to a field of a filter configuration (its TOML
+    text compared key by key), not just the top-level entry."""
+    (targets, iso), _ = _targets(tmp_path)
+    out = tmp_path / "out"
+    run_campaign(targets, iso, out, sweep=ANALYTIC, report=False)
+    settings = out / "settings.json"
+    stored = json.loads(settings.read_text(encoding="utf-8"))
+    (name,) = stored["configs"]
+    stored["configs"][name] = stored["configs"][name].replace("blas_threads = 1", "")
+    settings.write_text(json.dumps(stored), encoding="utf-8")
+    pattern = (
+        rf"other settings \(configs\.{name}\.blas_threads, iso\.intrusion, iso\.intrusion_in_use\)"
+    )
+    with pytest.raises(ConfigError, match=pattern):
+        run_campaign(
+            targets, iso.with_(intrusion=0.2), out, sweep=ANALYTIC, resume=True, report=False
+        )
+
+
+def test_differences_of_settings():
+    from safety_filter.verify.store import differences
+
+    assert differences({"a": 1, "b": {"c": 2}}, {"a": 1, "b": {"c": 2}}) == []
+    assert differences({"a": 1, "b": {"c": 2}}, {"b": {"c": 3}, "d": 0}) == ["a", "b.c", "d"]
+    assert differences({"t": "x = 1\ny = 2\n"}, {"t": "y = 2\nx = 1\n"}) == []  # same TOML
+    assert differences({"t": "x = 1\n"}, {"t": "x = 2\n"}) == ["t.x"]
+    assert differences({"s": "scout_mini"}, {"s": "go1"}) == ["s"]  # not TOML: the whole value
+
+
 def test_resume_refuses_a_campaign_of_another_method(tmp_path):
     """A campaign written before the evaluation method changed (its settings without this
     revision) is not extended with rows judged the new way."""
@@ -100,7 +130,7 @@ def test_resume_refuses_a_campaign_of_another_method(tmp_path):
     stored = json.loads(settings.read_text(encoding="utf-8"))
     assert stored.pop("method") == campaign_module.METHOD
     settings.write_text(json.dumps(stored), encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"other settings \(\['method'\]\)"):
+    with pytest.raises(ConfigError, match=r"other settings \(method\)"):
         run_campaign(targets, iso, out, sweep=ANALYTIC, resume=True, report=False)
 
 

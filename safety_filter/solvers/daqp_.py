@@ -5,11 +5,12 @@ form: with P = R^T R (Cholesky, computed once) and x = R^-1 z,
 
     min 1/2 z^T z + (R^-T q)^T z   s.t.   [R^-1; G R^-1] z within [lb, ub; -inf, h]
 
-(the transformation DAQP itself makes; done here with one BLAS product per tick, about 25 %
-less time than DAQP's own update of A for the filter's problems). The workspace is allocated
-once in :meth:`setup`; each tick f, the rows and the bounds are updated in place and the solve
-starts from the previous working set (DAQP keeps it in the workspace), which is the warm start
-for successive ticks. The box bounds are general rows here, in the same order, so the duals
+(the transformation DAQP itself makes; done here with one BLAS product per tick, in about the same
+time as DAQP's own update of A with P: 0.9-1.1x for the filter's problems, 25 December 2026;
+either way DAQP's update of the rows, not its solve, is most of the time). The workspace is
+allocated once in :meth:`setup`; each tick f, the rows and the bounds are updated in place and the
+solve starts from the previous working set (DAQP keeps it in the workspace), which is the warm
+start for successive ticks. The box bounds are general rows here, in the same order, so the duals
 keep DAQP's layout (variables first, then G's rows).
 """
 

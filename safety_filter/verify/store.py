@@ -15,6 +15,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import IO, Any, cast
 
+from ..config import parse_toml
 from ..exceptions import ConfigError
 
 RESULTS_FILE = "results.csv"
@@ -85,6 +86,24 @@ def _parse(kind: type, text: str) -> Any:
     return kind(text)
 
 
+_ABSENT = object()
+
+
+def differences(stored: Any, wanted: Any, key: str = "") -> list[str]:
+    """The dotted keys at which the settings ``stored`` and ``wanted`` differ, in sorted order
+    (a key only one of them has counts; a TOML text, such as a filter configuration, is compared
+    key by key)."""
+    if isinstance(stored, str) and isinstance(wanted, str) and stored != wanted:
+        stored, wanted = parse_toml(stored) or stored, parse_toml(wanted) or wanted
+    if isinstance(stored, Mapping) and isinstance(wanted, Mapping):
+        found: list[str] = []
+        for name in sorted(set(stored) | set(wanted), key=str):
+            inner = f"{key}.{name}" if key else str(name)
+            found += differences(stored.get(name, _ABSENT), wanted.get(name, _ABSENT), inner)
+        return found
+    return [] if stored == wanted else [key]
+
+
 class ResultsStore:
     """Reads and appends ``results.csv`` and keeps ``settings.json`` in ``out_dir``."""
 
@@ -106,13 +125,11 @@ class ResultsStore:
         finished: set[str] = set()
         if resume and self.settings_path.exists():
             stored = json.loads(self.settings_path.read_text(encoding="utf-8"))
-            differ = sorted(
-                k for k in set(stored) | set(settings) if stored.get(k) != settings.get(k)
-            )
+            differ = differences(stored, settings)
             if differ:
                 raise ConfigError(
-                    f"--resume: {self.out_dir} holds a campaign with other settings ({differ}); "
-                    "use another --out or run without --resume"
+                    f"--resume: {self.out_dir} holds a campaign with other settings "
+                    f"({', '.join(differ)}); use another --out or run without --resume"
                 )
             self._check_header()
             finished = {row["case_id"] for row in self.read()}
