@@ -5,6 +5,7 @@
     python -m benchmarks.tick --solvers all          # every backend the filter has
     python -m benchmarks.tick --native auto off      # compiled per-tick function vs casadi's VM
     python -m benchmarks.tick --problems DIR         # replay the ticks recorded in DIR
+    python -m benchmarks.tick --period 0.05          # paced at 20 Hz, as a control loop runs
 
 One way of timing a tick (:func:`timed_step`: ``perf_counter_ns`` around ``step``, and the
 thread's CPU time, which leaves out the time other processes took the core), two sources of
@@ -25,7 +26,10 @@ drift, which on a shared guest can change its speed by 1.5x within minutes). The
 itself to one core and BLAS to one thread where it can (``--no-pin``: neither, as a deployed
 filter runs, its BLAS threads then set by ``FilterConfig.blas_threads``), and leaves the garbage
 collector on, as a control loop does (the suite pins to ``--cores`` and turns the collector off
-while timing). It prints one row per (robot, backend, per-tick code, source, people): wall-time
+while timing). ``--period S`` starts the crowd's ticks at most every S seconds and sleeps in
+between, as a control loop does: back to back, every tick finds the last one's code and data in
+the caches; paced, a tick also pays for fetching them again (docs/benchmarking.md, "Paced
+ticks"). It prints one row per (robot, backend, per-tick code, source, people): wall-time
 median, p99 and max, CPU-time median and p99, the medians of the filter's build and solve times
 over the ticks that solved a QP, and the statuses. When the filter reports its stages
 (``result.diagnostics["stages"]``: stage name -> seconds), a second table gives each row's
@@ -41,7 +45,7 @@ from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from time import perf_counter_ns, thread_time_ns
+from time import perf_counter, perf_counter_ns, sleep, thread_time_ns
 from types import SimpleNamespace
 from typing import Any
 
@@ -167,7 +171,9 @@ class CrowdLoop:
     """The seeded crowd of ``people``, closed loop: the robot moves with the filter's output
     (unicycle/holonomic kinematics). :meth:`run` continues the loop where it stopped, so cases
     can be timed in alternating rounds. ``max_people``: the filter's K (None: its default);
-    ``settings``: more FilterConfig fields (a --config file's)."""
+    ``settings``: more FilterConfig fields (a --config file's); ``period`` [s]: start a tick at
+    most every ``period``, sleeping in between as a control loop does (0: back to back). Pacing
+    changes only when a tick runs, never what it computes."""
 
     def __init__(
         self,
@@ -177,6 +183,7 @@ class CrowdLoop:
         native: str = "auto",
         max_people: int | None = None,
         settings: dict[str, Any] | None = None,
+        period: float = 0.0,
     ) -> None:
         fields = dict(settings or {})
         if max_people is not None:
@@ -190,6 +197,8 @@ class CrowdLoop:
         self.tick = 0
         self.pose = np.zeros(3)
         self.command = Command.zero()
+        self.period = period
+        self._release = 0.0  # perf_counter [s] at which the next paced tick may start
 
     @property
     def code(self) -> str:
@@ -203,6 +212,8 @@ class CrowdLoop:
             nominal, state, crowd_now = crowd_tick(
                 self.people, tick, self.dt, self.pose, self.command
             )
+            if self.period > 0.0:
+                self._pace()
             outcome, elapsed, cpu = timed_step(
                 self.filter, TickInput(tick * self.dt, nominal, state, crowd_now), self.errors
             )
@@ -215,6 +226,15 @@ class CrowdLoop:
             rows.append(tick_row(outcome, elapsed, cpu))
         self.tick += ticks
         return rows
+
+    def _pace(self) -> None:
+        """Sleep until this tick's release, one ``period`` after the last one's (at once when
+        that has passed: a late tick does not make the next one early)."""
+        now = perf_counter()
+        if now < self._release:
+            sleep(self._release - now)
+            now = perf_counter()
+        self._release = now + self.period
 
 
 # --- source 2: recorded ticks, replayed (the suite's tick:<backend> cases) ---------------------
@@ -405,11 +425,14 @@ def crowd_cases(args: argparse.Namespace) -> Iterator[tuple[dict[str, Any], list
         for solver in args.solvers:
             for native in args.native:
                 for people in args.people:
-                    slots = max(args.max_people, people) if args.max_people else None
-                    loop = CrowdLoop(robot, solver, people, native, slots, args.settings)
-                    loop.run(args.warmup)
-                    case = {"robot": robot, "solver": solver, "source": "crowd"}
-                    loops.append(({**case, "people": people}, loop, []))
+                    for period in args.period:
+                        slots = max(args.max_people, people) if args.max_people else None
+                        loop = CrowdLoop(
+                            robot, solver, people, native, slots, args.settings, period
+                        )
+                        loop.run(args.warmup)
+                        case = {"robot": robot, "solver": solver, "source": crowd_source(period)}
+                        loops.append(({**case, "people": people}, loop, []))
     rounds = max(1, min(args.rounds, args.samples))
     for index in range(rounds):
         ticks = args.samples * (index + 1) // rounds - args.samples * index // rounds
@@ -417,6 +440,12 @@ def crowd_cases(args: argparse.Namespace) -> Iterator[tuple[dict[str, Any], list
             rows += loop.run(ticks)
     for case, loop, rows in loops:
         yield {**case, "code": loop.code}, rows
+
+
+def crowd_source(period: float) -> str:
+    """The source column of the seeded crowd: "crowd", or "crowd@Nms" when paced every N ms (one
+    cell without spaces, as every cell of the tables)."""
+    return "crowd" if period == 0.0 else f"crowd@{period * 1e3:g}ms"
 
 
 def replay_cases(
@@ -491,12 +520,27 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "the options above), e.g. groups = false",
     )
     parser.add_argument(
+        "--period",
+        nargs="+",
+        type=float,
+        default=[0.0],
+        metavar="S",
+        help="seeded crowd: start a tick at most every S seconds, sleeping in between as a "
+        "control loop does (0.05: 20 Hz; 0, the default: back to back); several values are "
+        "cases timed in the same rounds",
+    )
+    parser.add_argument(
         "--no-pin",
         action="store_true",
         help="leave the CPU affinity and the BLAS threads alone (as a deployed filter runs: "
         "then FilterConfig.blas_threads decides)",
     )
     args = parser.parse_args(argv)
+    for period in args.period:
+        if not (math.isfinite(period) and 0.0 <= period <= 10.0):
+            parser.error(f"argument --period: expected 0 to 10 s, got {period:g}")
+    if any(args.period) and args.problems is not None:
+        parser.error("argument --period: paces the seeded crowd, not --problems replays")
     args.settings = {}
     if args.config is not None:
         args.settings = load_toml(args.config)
@@ -526,8 +570,9 @@ def main(argv: list[str] | None = None) -> int:
         print("# wall: perf_counter_ns; cpu: thread_time_ns (excludes time the core was taken by")
         print("# other processes); build/solve: medians of the step's own diagnostics over the")
         print("# ticks that solved a QP ('-': none did); code: the per-tick casadi function as")
-        print("# compiled C (native) or casadi's VM (vm); source: crowd, or the recorded set;")
-        print("# x_solve: the tick's median over the filter's own solve median in this run")
+        print("# compiled C (native) or casadi's VM (vm); source: crowd (crowd@Nms: paced every")
+        print("# N ms) or the recorded set; x_solve: the tick's median over the filter's own")
+        print("# solve median in this run")
         print(header())
         measured = []
         for case, rows in cases:

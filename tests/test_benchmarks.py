@@ -10,6 +10,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -258,6 +259,32 @@ def test_crowd_loop_in_rounds_is_the_loop_run_through():
     assert pieces.tick == whole.tick == 24
     assert pieces.command == whole.command
     assert (pieces.pose == whole.pose).all()
+
+
+def test_paced_crowd_loop_sleeps_between_ticks_and_computes_the_same():
+    """``--period``: the paced loop starts its ticks at least a period apart (a lower bound on
+    the wall time, which holds on a loaded machine) and drives the robot exactly as the loop
+    run back to back."""
+    settings = {"time_limit": math.inf}  # no wall-clock decision: the loops must agree
+    paced = tick.CrowdLoop("scout_mini", "daqp", 3, "off", settings=settings, period=0.02)
+    plain = tick.CrowdLoop("scout_mini", "daqp", 3, "off", settings=settings)
+    start = time.perf_counter()
+    rows = paced.run(6)
+    assert time.perf_counter() - start >= 5 * 0.02
+    assert [r["status"] for r in rows] == [r["status"] for r in plain.run(6)]
+    assert paced.command == plain.command
+    assert (paced.pose == plain.pose).all()
+
+
+def test_tick_timer_names_the_pacing_and_refuses_a_bad_period(capsys):
+    assert tick.main([*TICK_ARGS, "--people", "1", "--period", "0", "0.001"]) == 0
+    totals = tables(capsys.readouterr().out)[0]
+    assert [row["source"] for row in totals] == ["crowd", "crowd@1ms"]
+    for bad in ("-1", "nan", "11"):
+        with pytest.raises(SystemExit) as exit_info:
+            tick.main([*TICK_ARGS, "--period", bad])
+        assert exit_info.value.code == 2
+        assert "argument --period" in capsys.readouterr().err
 
 
 def test_tick_timer_splits_the_samples_into_rounds(capsys):
