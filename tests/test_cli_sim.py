@@ -112,6 +112,7 @@ def test_demo_writes_figure_and_animation(capsys, tmp_path):
         assert (out_dir / name).stat().st_size > 10_000
     assert "physical-interaction zone" in out
     assert "closest approach" in out and "filter tick" in out and "set-up" in out
+    assert "ticks back to back" in out  # a simulation's ticks, not a control loop's
     assert str(out_dir) in out
 
 
@@ -148,3 +149,26 @@ def test_summary_separates_people_walking_up_from_the_robot_approaching():
     assert "UNSAFE" in "\n".join(summary_lines(replace(m, ticks_inside_safety_moving_towards=2)))
     assert "bundled synthetic crowd" in crowd_line(f"/x/{BUNDLED_CROWD}")
     assert "students003.txt" in crowd_line("/data/students003.txt")
+
+
+def test_summary_says_whether_the_ticks_were_paced():
+    """The tick times are labelled: back to back (a simulation) or one per control period (a
+    real-time run), which costs more (docs/benchmarking.md, "Paced ticks")."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from safety_filter.commands.simulate import summary_lines
+
+    base = Metrics(**{f.name: None for f in fields(Metrics)})
+    m = replace(
+        base, scenario="crossing", robot="go1", simulated_time=2.0, ticks=40,
+        end_reason="duration", tick_time_p50=4e-4, tick_time_p99=9e-4, tick_time_max=1e-3,
+        fallback_count=0,
+    )  # fmt: skip
+    log = SimpleNamespace(header={}, dt=0.05, t=np.arange(40) * 0.05, tick_time=np.full(40, 4e-4))
+    simulated = "\n".join(summary_lines(m, log))
+    assert "ticks back to back" in simulated and "Paced ticks" in simulated
+    paced = "\n".join(summary_lines(m, log, paced=True))
+    assert "one tick every 50 ms" in paced and "back to back" not in paced

@@ -275,7 +275,7 @@ def run(args: argparse.Namespace) -> int:
         body = {"platform": args.platform, "platform_faults": faults, "late_ticks": base.late_ticks}
         print(json.dumps({**body, "metrics": result.metrics.to_dict()}, allow_nan=False))
     else:
-        for line in summary_lines(result.metrics, result.log):
+        for line in summary_lines(result.metrics, result.log, paced=True):
             print(line)
     return 1 if faults or base.late_ticks or fallbacks or late_solves else 0
 

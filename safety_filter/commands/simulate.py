@@ -95,9 +95,10 @@ def crowd_line(people_file: str) -> str:
     return f"replayed crowd: recorded pedestrians from {path.name} ({path})"
 
 
-def summary_lines(metrics, log=None) -> list[str]:
+def summary_lines(metrics, log=None, *, paced: bool = False) -> list[str]:
     """A short human-readable account of a run's metrics (and its ``log``: the crowd replayed,
-    the control period and the set-up ticks, when given)."""
+    the control period and the set-up ticks, when given); ``paced``: the ticks ran one per
+    control period in real time (else back to back, as a simulation runs them)."""
     m = metrics
     header = {} if log is None else log.header
     robot = ROBOT_NAMES.get(m.robot, f"robot {m.robot}")
@@ -121,7 +122,7 @@ def summary_lines(metrics, log=None) -> list[str]:
     if m.min_separation is not None:
         lines += _separation_lines(m)
     if m.tick_time_p50 is not None:
-        lines += _tick_lines(m, log)
+        lines += _tick_lines(m, log, paced)
     return lines
 
 
@@ -143,9 +144,16 @@ def _separation_lines(m) -> list[str]:
     ]
 
 
-def _tick_lines(m, log) -> list[str]:
+def _tick_lines(m, log, paced: bool) -> list[str]:
     ms = 1e3
-    period = "" if log is None else f"; control period {log.dt * ms:.0f} ms"
+    period = ""
+    if log is not None and paced:
+        period = f", one tick every {log.dt * ms:.0f} ms"
+    elif log is not None:  # a tick finds the last one's code and data in the caches
+        period = (
+            f", ticks back to back (a robot's, one every {log.dt * ms:.0f} ms, cost more:"
+            ' docs/benchmarking.md, "Paced ticks")'
+        )
     lines = [
         f"filter tick: median {m.tick_time_p50 * ms:.2f} ms, p99 {m.tick_time_p99 * ms:.2f} ms,"
         f" max {m.tick_time_max * ms:.2f} ms of wall time{period}; fallback stops "
