@@ -2,6 +2,7 @@
 
     python -m benchmarks.floor                                   # both robots, 20 people
     python -m benchmarks.floor --robots go1 --people 100 --max-people 100
+    python -m benchmarks.floor --period 0.05 --ticks 300 --rounds 1   # paced at 20 Hz
 
 Issue 12 asks for a tick at most twice the filter's own DAQP solve. This benchmark measures what
 any tick must contain, in the same run as the whole tick, so the ratio can be read against it.
@@ -22,6 +23,9 @@ must equal the filter's bit for bit ("replays equal the filter's: yes"). Printed
 medians and p99 of each, the whole step, the floor (the function plus the three DAQP steps)
 and the step's remainder (everything else: the Python around them), and the step over the
 filter's solve (the ratio issue 12 bounds by 2). Only the default DAQP backend is timed.
+``--period S`` waits S seconds (:class:`.machine.Pacer`) before each replayed tick of the
+function, each replayed QP and each step, as a control loop runs: the floor of a paced tick,
+each part starting cold (docs/benchmarking.md, "Paced ticks").
 """
 
 from __future__ import annotations
@@ -72,13 +76,17 @@ def _model_inputs(model) -> tuple[np.ndarray, ...]:
     return (model.x0, model.commands, model.persons, model.motion, model.groups)
 
 
-def replay_function(model, rec: dict[str, list], times: dict[str, list[int]]) -> bool:
-    """Run the function alone on each recorded input; True when every output is the recorded."""
+def replay_function(
+    model, rec: dict[str, list], times: dict[str, list[int]], pace: machine.Pacer
+) -> bool:
+    """Run the function alone on each recorded input (``pace`` before each); True when every
+    output is the recorded."""
     same = True
     buffers = _model_inputs(model)
     for values, expected in zip(rec["inputs"], rec["outputs"], strict=True):
         for buffer, value in zip(buffers, values, strict=True):
             buffer[...] = value
+        pace()
         begin = NS()
         model._eval()
         times["per-tick function"].append(NS() - begin)
@@ -86,12 +94,15 @@ def replay_function(model, rec: dict[str, list], times: dict[str, list[int]]) ->
     return same
 
 
-def replay_daqp(backend_type, rec: dict[str, list], times: dict[str, list[int]]) -> bool:
-    """The DAQP backend's steps on each recorded QP from a fresh workspace, timed one by one;
-    True when every solution is the filter's."""
+def replay_daqp(
+    backend_type, rec: dict[str, list], times: dict[str, list[int]], pace: machine.Pacer
+) -> bool:
+    """The DAQP backend's steps on each recorded QP from a fresh workspace, timed one by one
+    (``pace`` before each QP); True when every solution is the filter's."""
     backend = backend_type(time_limit=None)
     same = True
     for problem, expected in zip(rec["problems"], rec["solutions"], strict=True):
+        pace()
         if backend._model is None:
             backend.setup(problem)  # (the filter's first solve: set up, then solved as is)
             begin = NS()
@@ -117,9 +128,11 @@ def replay_daqp(backend_type, rec: dict[str, list], times: dict[str, list[int]])
     return same
 
 
-def timed_steps(impl, config, people: int, ticks: int, warmup: int, step: list[int]) -> list:
-    """A fresh filter's closed loop with ``step`` timed (after ``warmup`` ticks); the filter's
-    own solve times [s] of the timed ticks that solved a QP."""
+def timed_steps(
+    impl, config, people: int, ticks: int, warmup: int, step: list[int], pace: machine.Pacer
+) -> list:
+    """A fresh filter's closed loop with ``step`` timed (after ``warmup`` ticks; ``pace``
+    before each); the filter's own solve times [s] of the timed ticks that solved a QP."""
     filt = impl.SafetyFilter(config)
     solve, solve_times = filt.backend.solve, []
 
@@ -129,7 +142,7 @@ def timed_steps(impl, config, people: int, ticks: int, warmup: int, step: list[i
         return result
 
     filt.backend.solve = noting_solve
-    for tick, elapsed, _ in closed_loop(impl, filt, people, warmup + ticks):
+    for tick, elapsed, _ in closed_loop(impl, filt, people, warmup + ticks, pace=pace):
         if tick >= warmup:
             step.append(elapsed)
         else:
@@ -153,14 +166,16 @@ def run_case(impl, robot: str, people: int, args: argparse.Namespace) -> bool:
     solve_times: list[float] = []
     same = True
     rounds = max(1, args.rounds)
+    pace = machine.Pacer(args.period)
     for _ in range(rounds):
-        same = replay_function(filt.model, rec, times) and same
-        same = replay_daqp(type(filt.backend), rec, times) and same
+        same = replay_function(filt.model, rec, times, pace) and same
+        same = replay_daqp(type(filt.backend), rec, times, pace) and same
         per_round = max(1, args.ticks // rounds)
-        solve_times += timed_steps(impl, config, people, per_round, args.warmup, step)
+        solve_times += timed_steps(impl, config, people, per_round, args.warmup, step, pace)
+    paced = f", paced every {args.period * 1e3:g} ms" if args.period else ""
     print(
         f"\n{robot}, {people} people (K {config.max_people}), {len(rec['problems'])} QPs in "
-        f"{args.warmup + args.ticks} recorded ticks, {rounds} rounds, native {args.native}"
+        f"{args.warmup + args.ticks} recorded ticks, {rounds} rounds, native {args.native}{paced}"
     )
     print(f"  {'':<24} {'calls':>7} {'median_us':>10} {'p99_us':>9}")
     medians = {}
@@ -194,7 +209,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--native", default="auto", choices=["auto", "off", "require"])
     parser.add_argument("--max-people", type=int, help="the filter's K (default: its own)")
     parser.add_argument("--no-pin", action="store_true", help="leave the CPU affinity alone")
+    parser.add_argument(
+        "--period",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="sleep until S seconds after the last call before each replayed tick and each "
+        "step, as a control loop runs (0.05: 20 Hz; default 0: back to back)",
+    )
     args = parser.parse_args(argv)
+    if not (0.0 <= args.period <= 10.0):  # (NaN fails too)
+        parser.error(f"argument --period: expected 0 to 10 s, got {args.period:g}")
     impl = implementation("safety_filter")
     same = True
     with machine.pinned_unless(args.no_pin) as pinned:

@@ -119,14 +119,24 @@ def baseline_package(root: Path) -> str:
 
 
 # --- the closed loop -----------------------------------------------------------------------
-def closed_loop(impl, filt, people: int, ticks: int, on_tick: Callable | None = None):
+def closed_loop(
+    impl,
+    filt,
+    people: int,
+    ticks: int,
+    on_tick: Callable | None = None,
+    pace: Callable[[], None] | None = None,
+):
     """The loop of :class:`.tick.CrowdLoop` (with ``impl``'s types); yields (tick, elapsed ns of
-    step, command tuple)."""
+    step, command tuple). ``pace`` is called right before each step (a :class:`.machine.Pacer`:
+    the ticks of a control loop)."""
     dt = filt.config.dt
     pose = np.zeros(3)
     command = impl.Command.zero()
     for tick in range(ticks):
         nominal, state, crowd_now = crowd_tick(people, tick, dt, pose, command, impl)
+        if pace is not None:
+            pace()
         begin = NS()
         result = filt.step(nominal, state, crowd_now, t=tick * dt)
         elapsed = NS() - begin

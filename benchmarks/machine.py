@@ -10,6 +10,7 @@ import contextlib
 import os
 import platform
 import sys
+import time
 from collections.abc import Iterator
 from importlib import metadata
 
@@ -87,6 +88,25 @@ def pinned_unless(leave: bool) -> Iterator[str]:
         return
     with pinned_to_one_core() as done:
         yield done
+
+
+class Pacer:
+    """Called before each tick: sleeps until one ``period`` [s] after the last call, as a control
+    loop waits for its next tick (at once when that has passed: a late tick does not make the
+    next one early). ``period`` 0: never sleeps (ticks back to back)."""
+
+    def __init__(self, period: float = 0.0) -> None:
+        self.period = period
+        self._release = 0.0  # perf_counter [s] at which the next tick may start
+
+    def __call__(self) -> None:
+        if self.period <= 0.0:
+            return
+        now = time.perf_counter()
+        if now < self._release:
+            time.sleep(self._release - now)
+            now = time.perf_counter()
+        self._release = now + self.period
 
 
 def affinity() -> list[int]:

@@ -45,7 +45,7 @@ from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from time import perf_counter, perf_counter_ns, sleep, thread_time_ns
+from time import perf_counter_ns, thread_time_ns
 from types import SimpleNamespace
 from typing import Any
 
@@ -197,8 +197,7 @@ class CrowdLoop:
         self.tick = 0
         self.pose = np.zeros(3)
         self.command = Command.zero()
-        self.period = period
-        self._release = 0.0  # perf_counter [s] at which the next paced tick may start
+        self._pace = machine.Pacer(period)
 
     @property
     def code(self) -> str:
@@ -212,8 +211,7 @@ class CrowdLoop:
             nominal, state, crowd_now = crowd_tick(
                 self.people, tick, self.dt, self.pose, self.command
             )
-            if self.period > 0.0:
-                self._pace()
+            self._pace()
             outcome, elapsed, cpu = timed_step(
                 self.filter, TickInput(tick * self.dt, nominal, state, crowd_now), self.errors
             )
@@ -226,15 +224,6 @@ class CrowdLoop:
             rows.append(tick_row(outcome, elapsed, cpu))
         self.tick += ticks
         return rows
-
-    def _pace(self) -> None:
-        """Sleep until this tick's release, one ``period`` after the last one's (at once when
-        that has passed: a late tick does not make the next one early)."""
-        now = perf_counter()
-        if now < self._release:
-            sleep(self._release - now)
-            now = perf_counter()
-        self._release = now + self.period
 
 
 # --- source 2: recorded ticks, replayed (the suite's tick:<backend> cases) ---------------------

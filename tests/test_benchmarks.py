@@ -405,3 +405,32 @@ def test_floor_benchmark_replays_the_function_and_daqp_as_the_filter_ran_them(ca
         assert int(calls) > 0 and 0 < float(median) <= float(p99)
     assert "step / filter's solve:" in out
     assert "replays equal the filter's: yes" in out
+
+
+def test_floor_benchmark_paced_replays_equal_the_filter_and_take_their_periods(capsys):
+    """``--period``: every replayed tick and every step waits for its period (a lower bound on
+    the run's wall time, safe on a loaded machine); the replays still equal the filter's."""
+    from benchmarks import floor
+
+    argv = ["--robots", "scout_mini", "--people", "4", "--ticks", "10", "--warmup", "2"]
+    start = time.perf_counter()
+    assert floor.main([*argv, "--rounds", "1", "--native", "off", "--period", "0.005"]) == 0
+    # the function's and DAQP's replays (12 ticks each) and the 12 steps, each paced
+    assert time.perf_counter() - start >= 3 * 11 * 0.005
+    out = capsys.readouterr().out
+    assert "paced every 5 ms" in out and "replays equal the filter's: yes" in out
+
+
+def test_pacer_waits_a_period_after_the_last_call_and_never_for_zero():
+    from benchmarks.machine import Pacer
+
+    pace = Pacer(0.01)
+    start = time.perf_counter()
+    for _ in range(4):
+        pace()
+    assert time.perf_counter() - start >= 3 * 0.01
+    idle = Pacer(0.0)
+    start = time.perf_counter()
+    for _ in range(1000):
+        idle()
+    assert time.perf_counter() - start < 0.5  # no sleeping (a generous bound for a busy machine)
