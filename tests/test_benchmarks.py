@@ -280,9 +280,9 @@ def test_tick_timer_names_the_pacing_and_refuses_a_bad_period(capsys):
     assert tick.main([*TICK_ARGS, "--people", "1", "--period", "0", "0.001"]) == 0
     totals = tables(capsys.readouterr().out)[0]
     assert [row["source"] for row in totals] == ["crowd", "crowd@1ms"]
-    for bad in ("-1", "nan", "11"):
+    for bad in (["-1"], ["nan"], ["11"], ["0.05", "--problems", "recorded"]):
         with pytest.raises(SystemExit) as exit_info:
-            tick.main([*TICK_ARGS, "--period", bad])
+            tick.main([*TICK_ARGS, "--period", *bad])
         assert exit_info.value.code == 2
         assert "argument --period" in capsys.readouterr().err
 
