@@ -211,15 +211,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-pin", action="store_true", help="leave the CPU affinity alone")
     parser.add_argument(
         "--period",
-        type=float,
+        type=machine.period,
         default=0.0,
         metavar="S",
         help="sleep until S seconds after the last call before each replayed tick and each "
         "step, as a control loop runs (0.05: 20 Hz; default 0: back to back)",
     )
     args = parser.parse_args(argv)
-    if not (0.0 <= args.period <= 10.0):  # (NaN fails too)
-        parser.error(f"argument --period: expected 0 to 10 s, got {args.period:g}")
     impl = implementation("safety_filter")
     same = True
     with machine.pinned_unless(args.no_pin) as pinned:

@@ -6,7 +6,9 @@ why this module imports nothing heavy at load time.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
+import math
 import os
 import platform
 import sys
@@ -88,6 +90,21 @@ def pinned_unless(leave: bool) -> Iterator[str]:
         return
     with pinned_to_one_core() as done:
         yield done
+
+
+#: Longest control period a timer accepts [s].
+MAX_PERIOD = 10.0
+
+
+def period(text: str) -> float:
+    """A ``--period`` value [s] (an argparse type): a number from 0 to :data:`MAX_PERIOD`."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 <= value <= MAX_PERIOD):
+        raise argparse.ArgumentTypeError(f"expected 0 to {MAX_PERIOD:g} s, got {text}")
+    return value
 
 
 class Pacer:

@@ -414,8 +414,8 @@ def crowd_cases(args: argparse.Namespace) -> Iterator[tuple[dict[str, Any], list
         for solver in args.solvers:
             for native in args.native:
                 for people in args.people:
+                    slots = max(args.max_people, people) if args.max_people else None
                     for period in args.period:
-                        slots = max(args.max_people, people) if args.max_people else None
                         loop = CrowdLoop(
                             robot, solver, people, native, slots, args.settings, period
                         )
@@ -511,7 +511,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--period",
         nargs="+",
-        type=float,
+        type=machine.period,
         default=[0.0],
         metavar="S",
         help="seeded crowd: start a tick at most every S seconds, sleeping in between as a "
@@ -525,9 +525,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "then FilterConfig.blas_threads decides)",
     )
     args = parser.parse_args(argv)
-    for period in args.period:
-        if not (math.isfinite(period) and 0.0 <= period <= 10.0):
-            parser.error(f"argument --period: expected 0 to 10 s, got {period:g}")
     if any(args.period) and args.problems is not None:
         parser.error("argument --period: paces the seeded crowd, not --problems replays")
     args.settings = {}
